@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.25)
+project(cranelab VERSION 0.1.0 LANGUAGES CXX)
+
+option(CRANELAB_BUILD_TESTS "Build the test suite" ON)
+option(CRANELAB_BUILD_BENCHMARKS "Build the Google Benchmark kernels and the whole-run harness" ON)
+option(CRANELAB_EIGEN_NAN_INIT "Initialise Eigen storage with NaN (debug aid: catches reads of unset entries)" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+
+add_library(cranelab
+  src/ritz_basis.cpp
+  src/crane_params.cpp
+  src/crane_model.cpp
+  src/rigid_reduction.cpp
+  src/integrators/rk4.cpp
+  src/integrators/dopri5.cpp
+  src/integrators/cvode_integrator.cpp
+  src/integrators/integrator_factory.cpp
+  src/input_signal.cpp
+  src/simulator.cpp
+  src/scenario.cpp
+  src/output_writer.cpp
+)
+add_library(cranelab::cranelab ALIAS cranelab)
+target_include_directories(cranelab PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
+target_compile_features(cranelab PUBLIC cxx_std_20)
+target_compile_options(cranelab PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(cranelab
+  PUBLIC Eigen3::Eigen
+  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
+          tomlplusplus::tomlplusplus fmt::fmt)
+if(CRANELAB_EIGEN_NAN_INIT)
+  target_compile_definitions(cranelab PUBLIC EIGEN_INITIALIZE_MATRICES_BY_NAN)
+endif()
+configure_file(include/cranelab/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cranelab/version.h @ONLY)
+
+add_executable(cranelab_cli app/main.cpp app/model_command.cpp)
+set_target_properties(cranelab_cli PROPERTIES OUTPUT_NAME cranelab)
+target_link_libraries(cranelab_cli PRIVATE cranelab CLI11::CLI11 fmt::fmt)
+target_compile_options(cranelab_cli PRIVATE -Wall -Wextra -Wpedantic)
+
+if(CRANELAB_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CRANELAB_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,77 @@
+// One interface for every time integrator (Crocoddyl integrator/, Drake generic_integrator_test).
+//
+// Use: initialize(), then repeat step(t_stop) until time() == t_stop. After each step the
+// integrator offers dense output on [previous_time(), time()] through interpolate(). When the
+// right-hand side has a discontinuity (an input step, a table knot), the caller stops exactly there
+// with step(t_break) and calls reinitialize() so that no step straddles it.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include <Eigen/Core>
+
+#include "cranelab/ode_system.h"
+
+namespace cranelab {
+
+enum class IntegratorKind { kRk4, kDopri5, kCvodeBdf };
+
+// "rk4", "dopri5", "cvode"; throws std::invalid_argument naming the allowed values otherwise.
+IntegratorKind parse_integrator_kind(std::string_view name);
+std::string_view to_string(IntegratorKind kind);
+
+struct IntegratorOptions {
+  double rtol = 1e-8;          // relative tolerance (adaptive methods), (0, 1)
+  double atol = 1e-10;         // absolute tolerance (adaptive methods), > 0
+  double fixed_step = 1e-3;    // step of the fixed-step RK4 [s], > 0
+  double initial_step = 0.0;   // first trial step [s]; 0 = chosen by the method
+  double max_step = 0.0;       // largest step [s]; 0 = unlimited
+  double min_step = 1e-14;     // a step below this (relative to |t|+1) is a step-size collapse
+  long max_steps = 100000000;  // internal steps before giving up
+  int cvode_max_order = 5;     // BDF order limit, 1..5
+};
+
+enum class StepStatus {
+  kOk,                // a step was taken
+  kStepSizeCollapse,  // the adaptive step fell below min_step (or CVODE failed repeatedly)
+  kNonFinite,         // the state or derivative became NaN/Inf
+  kTooManySteps,      // max_steps exhausted
+};
+
+struct IntegratorStats {
+  long steps = 0;             // accepted steps
+  long rejected_steps = 0;    // error-test or convergence failures
+  long rhs_evaluations = 0;   // calls of OdeSystem::derivatives (including Jacobian approximation)
+  long jacobian_evaluations = 0;
+};
+
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+
+  virtual std::string_view name() const = 0;
+  virtual int order() const = 0;                // order of the propagated solution
+  virtual bool controls_error() const = 0;      // true for adaptive methods
+
+  // Binds the system (must outlive the integrator) and sets the initial value.
+  virtual void initialize(OdeSystem& system, double t0, const Eigen::VectorXd& x0) = 0;
+  // Restarts from (t, x) after a discontinuity of f; keeps the statistics and the step-size hint.
+  virtual void reinitialize(double t, const Eigen::VectorXd& x) = 0;
+
+  // Takes one internal step, never past t_stop; lands exactly on t_stop when it reaches it.
+  virtual StepStatus step(double t_stop) = 0;
+
+  virtual double time() const = 0;
+  virtual double previous_time() const = 0;
+  virtual const Eigen::VectorXd& state() const = 0;
+  // Dense output of the last step, valid for previous_time() <= t <= time(). No allocation.
+  virtual void interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const = 0;
+
+  virtual IntegratorStats stats() const = 0;
+};
+
+std::unique_ptr<Integrator> make_integrator(IntegratorKind kind, const IntegratorOptions& options);
+
+}  // namespace cranelab

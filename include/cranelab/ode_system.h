@@ -1,0 +1,23 @@
+// The interface between what is integrated and who integrates it.
+//
+// A system exposes its dimension and xdot = f(t, x) (SUNDIALS' f(t, y, ydot, user_data) in C++
+// form). It knows nothing of the integrator; the integrator knows nothing of cranes.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace cranelab {
+
+class OdeSystem {
+ public:
+  virtual ~OdeSystem() = default;
+
+  virtual int dimension() const = 0;
+
+  // xdot = f(t, x). Must not allocate; xdot has dimension() entries on entry.
+  // Non-const because systems keep a preallocated workspace.
+  virtual void derivatives(double t, const Eigen::Ref<const Eigen::VectorXd>& x,
+                           Eigen::Ref<Eigen::VectorXd> xdot) = 0;
+};
+
+}  // namespace cranelab

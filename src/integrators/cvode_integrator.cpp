@@ -1,0 +1,205 @@
+#include "cvode_integrator.h"
+
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <cvode/cvode_ls.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include "integrator_checks.h"
+
+namespace cranelab {
+namespace {
+
+StepStatus status_from_flag(int flag) {
+  switch (flag) {
+    case CV_TOO_MUCH_WORK:
+      return StepStatus::kTooManySteps;
+    case CV_RHSFUNC_FAIL:
+    case CV_FIRST_RHSFUNC_ERR:
+    case CV_REPTD_RHSFUNC_ERR:
+    case CV_UNREC_RHSFUNC_ERR:
+      return StepStatus::kNonFinite;
+    default:  // CV_ERR_FAILURE, CV_CONV_FAILURE, CV_TOO_CLOSE, CV_TOO_MUCH_ACC, solver failures
+      return StepStatus::kStepSizeCollapse;
+  }
+}
+
+}  // namespace
+
+CvodeIntegrator::CvodeIntegrator(const IntegratorOptions& options) : options_(options) {
+  if (SUNContext_Create(nullptr, &context_) != 0 || context_ == nullptr) {
+    throw std::runtime_error("cvode: SUNContext_Create failed");
+  }
+}
+
+CvodeIntegrator::~CvodeIntegrator() {
+  free_solver();
+  SUNContext_Free(&context_);
+}
+
+void CvodeIntegrator::free_solver() {
+  // CVODE first: it refers to the linear solver, the matrix and the vectors.
+  if (cvode_ != nullptr) CVodeFree(&cvode_);
+  if (linear_solver_ != nullptr) SUNLinSolFree(linear_solver_);
+  if (jacobian_ != nullptr) SUNMatDestroy(jacobian_);
+  if (output_ != nullptr) N_VDestroy(output_);
+  if (dense_ != nullptr) N_VDestroy(dense_);
+  cvode_ = nullptr;
+  linear_solver_ = nullptr;
+  jacobian_ = nullptr;
+  output_ = nullptr;
+  dense_ = nullptr;
+}
+
+void CvodeIntegrator::check(int flag, const char* call) const {
+  if (flag < 0) {
+    throw std::runtime_error(std::string("cvode: ") + call + " failed with flag " + std::to_string(flag) +
+                             (last_message_[0] != '\0' ? std::string(": ") + last_message_ : std::string()));
+  }
+}
+
+void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::VectorXd& x0) {
+  integrator_checks::require_dimension(name(), system, x0);
+  free_solver();  // initialize() may bind a system of another dimension
+  system_ = &system;
+  const auto n = static_cast<sunindextype>(x0.size());
+  x_ = x0;
+  output_buffer_ = x0;
+  t_ = t0;
+  t_previous_ = t0;
+  has_step_ = false;
+  steps_since_initialize_ = 0;
+  earlier_runs_ = {};
+  last_flag_ = 0;
+  last_message_[0] = '\0';
+  rhs_exception_ = nullptr;
+
+  output_ = N_VMake_Serial(n, output_buffer_.data(), context_);
+  dense_ = N_VMake_Serial(n, output_buffer_.data(), context_);
+  cvode_ = CVodeCreate(CV_BDF, context_);
+  if (output_ == nullptr || dense_ == nullptr || cvode_ == nullptr) {
+    free_solver();
+    throw std::runtime_error("cvode: could not allocate the solver");
+  }
+  check(CVodeSetErrHandlerFn(cvode_, &CvodeIntegrator::on_error, this), "CVodeSetErrHandlerFn");
+  check(CVodeInit(cvode_, &CvodeIntegrator::rhs, t0, output_), "CVodeInit");
+  check(CVodeSetUserData(cvode_, this), "CVodeSetUserData");
+  check(CVodeSStolerances(cvode_, options_.rtol, options_.atol), "CVodeSStolerances");
+  jacobian_ = SUNDenseMatrix(n, n, context_);
+  linear_solver_ = SUNLinSol_Dense(output_, jacobian_, context_);
+  if (jacobian_ == nullptr || linear_solver_ == nullptr) {
+    free_solver();
+    throw std::runtime_error("cvode: could not allocate the dense linear solver");
+  }
+  // No Jacobian function: CVODE approximates it by difference quotients.
+  check(CVodeSetLinearSolver(cvode_, linear_solver_, jacobian_), "CVodeSetLinearSolver");
+  check(CVodeSetMaxOrd(cvode_, options_.cvode_max_order), "CVodeSetMaxOrd");
+  // Per CVode call, hence moot in CV_ONE_STEP mode; step() counts max_steps itself.
+  check(CVodeSetMaxNumSteps(cvode_, options_.max_steps), "CVodeSetMaxNumSteps");
+  if (options_.max_step > 0.0) check(CVodeSetMaxStep(cvode_, options_.max_step), "CVodeSetMaxStep");
+  if (options_.initial_step > 0.0) check(CVodeSetInitStep(cvode_, options_.initial_step), "CVodeSetInitStep");
+}
+
+void CvodeIntegrator::reinitialize(double t, const Eigen::VectorXd& x) {
+  integrator_checks::require_initialized(name(), cvode_ != nullptr);
+  integrator_checks::require_dimension(name(), *system_, x);
+  earlier_runs_ = stats();  // CVodeReInit zeroes CVODE's counters
+  x_ = x;
+  output_buffer_ = x;
+  check(CVodeReInit(cvode_, t, output_), "CVodeReInit");
+  t_ = t;
+  t_previous_ = t;
+  has_step_ = false;
+}
+
+StepStatus CvodeIntegrator::step(double t_stop) {
+  integrator_checks::require_initialized(name(), cvode_ != nullptr);
+  integrator_checks::require_forward(name(), t_stop, t_);
+  if (t_stop == t_) return StepStatus::kOk;
+  if (steps_since_initialize_ >= options_.max_steps) return StepStatus::kTooManySteps;
+
+  // hmin is absolute in CVODE; ours is relative to |t| + 1. Failure (hmin > hmax at huge |t|)
+  // keeps the previous floor.
+  CVodeSetMinStep(cvode_, options_.min_step * (std::abs(t_) + 1.0));
+  last_flag_ = CVodeSetStopTime(cvode_, t_stop);  // cleared by CVODE once reached
+  if (last_flag_ < 0) return StepStatus::kStepSizeCollapse;  // only if t_stop is behind CVODE's tn
+
+  sunrealtype t_reached = t_;
+  last_flag_ = CVode(cvode_, t_stop, output_, &t_reached, CV_ONE_STEP);
+  if (rhs_exception_) {
+    std::exception_ptr exception = rhs_exception_;
+    rhs_exception_ = nullptr;
+    std::rethrow_exception(exception);
+  }
+  if (last_flag_ < 0) return status_from_flag(last_flag_);
+  if (!output_buffer_.allFinite()) return StepStatus::kNonFinite;
+
+  x_ = output_buffer_;  // same size: a copy, no allocation
+  t_previous_ = t_;
+  t_ = last_flag_ == CV_TSTOP_RETURN ? t_stop : t_reached;
+  has_step_ = true;
+  ++steps_since_initialize_;
+  return StepStatus::kOk;
+}
+
+void CvodeIntegrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
+  assert(x.size() == x_.size());
+  if (!integrator_checks::within_step(t, t_previous_, t_)) {
+    x.setConstant(std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
+    return;
+  }
+  if (!has_step_) {
+    x = x_;
+    return;
+  }
+  N_VSetArrayPointer(x.data(), dense_);  // no copy: CVODE writes straight into the caller's buffer
+  if (CVodeGetDky(cvode_, t, 0, dense_) != CV_SUCCESS) {
+    x.setConstant(std::numeric_limits<double>::quiet_NaN());
+  }
+}
+
+IntegratorStats CvodeIntegrator::stats() const {
+  IntegratorStats stats = earlier_runs_;
+  if (cvode_ == nullptr) return stats;
+  long steps = 0, rhs = 0, linear_rhs = 0, error_test_failures = 0, solve_failures = 0, jacobians = 0;
+  CVodeGetNumSteps(cvode_, &steps);
+  CVodeGetNumRhsEvals(cvode_, &rhs);
+  CVodeGetNumLinRhsEvals(cvode_, &linear_rhs);  // difference-quotient Jacobian columns
+  CVodeGetNumErrTestFails(cvode_, &error_test_failures);
+  CVodeGetNumStepSolveFails(cvode_, &solve_failures);  // steps rejected for Newton non-convergence
+  CVodeGetNumJacEvals(cvode_, &jacobians);
+  stats.steps += steps;
+  stats.rhs_evaluations += rhs + linear_rhs;
+  stats.rejected_steps += error_test_failures + solve_failures;
+  stats.jacobian_evaluations += jacobians;
+  return stats;
+}
+
+int CvodeIntegrator::rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
+  auto& self = *static_cast<CvodeIntegrator*>(user_data);
+  const Eigen::Index n = self.x_.size();
+  const Eigen::Map<const Eigen::VectorXd> x(N_VGetArrayPointer(y), n);
+  Eigen::Map<Eigen::VectorXd> xdot(N_VGetArrayPointer(ydot), n);
+  try {
+    self.system_->derivatives(t, x, xdot);
+  } catch (...) {
+    self.rhs_exception_ = std::current_exception();
+    return -1;  // unrecoverable: CVode returns at once and step() rethrows
+  }
+  return xdot.allFinite() ? 0 : 1;  // recoverable: CVODE retries with a smaller step
+}
+
+void CvodeIntegrator::on_error(int /*error_code*/, const char* /*module*/, const char* function,
+                               char* message, void* user_data) {
+  auto& self = *static_cast<CvodeIntegrator*>(user_data);
+  std::snprintf(self.last_message_, sizeof self.last_message_, "%s: %s", function, message);
+}
+
+}  // namespace cranelab

@@ -1,0 +1,92 @@
+// SUNDIALS CVODE (6.4): variable-order BDF, Newton iteration, dense direct linear solver with
+// CVODE's difference-quotient Jacobian (Hindmarsh et al., ACM TOMS 31 (2005) 363).
+//
+// Each step() is one internal CVODE step (CV_ONE_STEP) with the stop time set to t_stop, so no
+// step crosses t_stop and the last one lands on it exactly; dense output is CVODE's Nordsieck
+// interpolant (CVodeGetDky). The step-size floor min_step * (|t| + 1) is passed to CVODE as hmin
+// before every step, so a collapsing step ends with CV_ERR_FAILURE / CV_CONV_FAILURE.
+//
+// Flags map to statuses as: CV_TOO_MUCH_WORK -> kTooManySteps; CV_RHSFUNC_FAIL and the
+// *_RHSFUNC_ERR flags -> kNonFinite (the RHS wrapper reports a non-finite derivative as a
+// recoverable failure, so CVODE first retries with smaller steps); every other failure
+// (CV_ERR_FAILURE, CV_CONV_FAILURE, CV_TOO_CLOSE, CV_TOO_MUCH_ACC, linear solver failures)
+// -> kStepSizeCollapse. last_flag() and last_message() keep CVODE's own account; CVODE's printing
+// to stderr is silenced. On a non-kOk status time() and state() stay at the last step.
+//
+// reinitialize() calls CVodeReInit: BDF restarts at order 1, so CVODE re-estimates the first step
+// (a step that suited order 5 is far too large for order 1); statistics stay cumulative.
+//
+// Allocation: stages and the RHS wrapper do not allocate, but CVODE's dense difference-quotient
+// Jacobian (cvLsDenseDQJac) creates and destroys an N_Vector header on each Jacobian evaluation:
+// three small mallocs every time the Jacobian is refreshed (typically every ~20 steps).
+#pragma once
+
+#include <exception>
+
+#include <cvode/cvode.h>
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_linearsolver.h>
+#include <sundials/sundials_matrix.h>
+#include <sundials/sundials_nvector.h>
+
+#include "cranelab/integrator.h"
+
+namespace cranelab {
+
+class CvodeIntegrator final : public Integrator {
+ public:
+  explicit CvodeIntegrator(const IntegratorOptions& options);
+  ~CvodeIntegrator() override;
+  CvodeIntegrator(const CvodeIntegrator&) = delete;  // CVODE holds a pointer to this object
+  CvodeIntegrator& operator=(const CvodeIntegrator&) = delete;
+
+  std::string_view name() const override { return "cvode"; }
+  int order() const override { return options_.cvode_max_order; }
+  bool controls_error() const override { return true; }
+
+  void initialize(OdeSystem& system, double t0, const Eigen::VectorXd& x0) override;
+  void reinitialize(double t, const Eigen::VectorXd& x) override;
+  StepStatus step(double t_stop) override;
+
+  double time() const override { return t_; }
+  double previous_time() const override { return t_previous_; }
+  const Eigen::VectorXd& state() const override { return x_; }
+  void interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const override;
+
+  IntegratorStats stats() const override;
+
+  // CVODE's return flag of the last step() and its last error or warning message.
+  int last_flag() const { return last_flag_; }
+  const char* last_message() const { return last_message_; }
+
+ private:
+  static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data);
+  static void on_error(int error_code, const char* module, const char* function, char* message,
+                       void* user_data);
+  void free_solver();
+  void check(int flag, const char* call) const;  // setup failures throw std::runtime_error
+
+  IntegratorOptions options_;
+  OdeSystem* system_ = nullptr;
+
+  SUNContext context_ = nullptr;
+  void* cvode_ = nullptr;
+  N_Vector output_ = nullptr;  // wraps output_buffer_; CVode writes the new state here
+  N_Vector dense_ = nullptr;   // header only: interpolate() points it at the caller's buffer
+  SUNMatrix jacobian_ = nullptr;
+  SUNLinearSolver linear_solver_ = nullptr;
+
+  Eigen::VectorXd x_;
+  Eigen::VectorXd output_buffer_;  // separate from x_ so that a failed step leaves x_ untouched
+  double t_ = 0.0;
+  double t_previous_ = 0.0;
+  bool has_step_ = false;
+  long steps_since_initialize_ = 0;
+  IntegratorStats earlier_runs_;  // counters of runs before the last CVodeReInit (which zeroes them)
+
+  int last_flag_ = 0;
+  char last_message_[256] = {};
+  std::exception_ptr rhs_exception_;  // an exception from the system, carried across CVODE's C frames
+};
+
+}  // namespace cranelab
