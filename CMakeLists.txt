@@ -19,6 +19,7 @@ add_library(cranelab
   src/ritz_basis.cpp
   src/crane_params.cpp
   src/crane_model.cpp
+  src/dynamics_kernel.cpp
   src/rigid_reduction.cpp
   src/integrators/rk4.cpp
   src/integrators/dopri5.cpp
@@ -34,7 +35,8 @@ target_include_directories(cranelab PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 target_compile_features(cranelab PUBLIC cxx_std_20)
-target_compile_options(cranelab PRIVATE -Wall -Wextra -Wpedantic)
+# -Wmaybe-uninitialized: GCC 12 false positives inside Eigen's small products.
+target_compile_options(cranelab PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
 target_link_libraries(cranelab
   PUBLIC Eigen3::Eigen
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
@@ -46,7 +48,7 @@ configure_file(include/cranelab/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generat
 
 add_executable(cranelab_cli app/main.cpp app/model_command.cpp)
 set_target_properties(cranelab_cli PROPERTIES OUTPUT_NAME cranelab)
-target_link_libraries(cranelab_cli PRIVATE cranelab CLI11::CLI11 fmt::fmt)
+target_link_libraries(cranelab_cli PRIVATE cranelab CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus)
 target_compile_options(cranelab_cli PRIVATE -Wall -Wextra -Wpedantic)
 
 if(CRANELAB_BUILD_TESTS)

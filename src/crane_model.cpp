@@ -1,7 +1,7 @@
-// Derivation: docs/model.md, Section "Equations of motion". Every entry below comes from
-// T = 1/2 rho_c A int_0^l |v|^2 dx_hat + T_winch+trolley + T_payload and V = V_e + V_g of thesis
-// Section 2.4, differentiated by hand; tests/test_lagrangian.cpp rebuilds them numerically.
+// The model's public face; the equations of motion themselves are in dynamics_kernel.cpp.
 #include "cranelab/crane_model.h"
+
+#include "dynamics_kernel.h"
 
 #include <cmath>
 #include <iostream>
@@ -15,12 +15,6 @@ namespace cranelab {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-namespace {
-void symmetrize_from_upper(Eigen::Ref<MatrixXd> m) {
-  for (Eigen::Index j = 0; j < m.cols(); ++j)
-    for (Eigen::Index i = j + 1; i < m.rows(); ++i) m(i, j) = m(j, i);
-}
-}  // namespace
 
 CraneModel::CraneModel(CraneParams params) : params_(std::move(params)), basis_(params_.modes) {
   params_.validate();
@@ -45,24 +39,46 @@ CraneModel::CraneModel(CraneParams params) : params_(std::move(params)), basis_(
       }
     }
   }
+  build_kernel();
+}
+
+CraneModel::~CraneModel() = default;
+CraneModel::CraneModel(CraneModel&&) noexcept = default;
+CraneModel& CraneModel::operator=(CraneModel&&) noexcept = default;
+CraneModel::CraneModel(const CraneModel& other)
+    : params_(other.params_),
+      basis_(other.basis_),
+      damping_(other.damping_),
+      mu_(other.mu_),
+      ea_(other.ea_),
+      m_total_(other.m_total_) {
+  build_kernel();
+}
+CraneModel& CraneModel::operator=(const CraneModel& other) {
+  if (this != &other) {
+    CraneModel copy(other);
+    *this = std::move(copy);
+  }
+  return *this;
+}
+
+void CraneModel::build_kernel() {
+  const int n = modes();
+  const detail::KernelParams kp{m_total_,
+                                params_.payload_mass,
+                                params_.winch_mass,
+                                params_.winch_radius,
+                                params_.nominal_length,
+                                params_.gravity,
+                                mu_,
+                                ea_,
+                                params_.sway_damping};
+  kernel_ = detail::make_kernel(kp, basis_, damping_.bottomRightCorner(n, n));
 }
 
 CraneModel::Workspace CraneModel::make_workspace() const {
-  const int n = modes(), d = dof();
   Workspace ws;
-  ws.mass.setZero(d, d);
-  ws.mass_rate.setZero(d, d);
-  ws.llt = Eigen::LLT<MatrixXd>(d);
-  ws.rhs.setZero(d);
-  ws.f_non.setZero(d);
-  ws.dtdq.setZero(d);
-  ws.l11q.setZero(n);
-  ws.l22q.setZero(n);
-  ws.l12qd.setZero(n);
-  ws.l11qd.setZero(n);
-  ws.l22qd.setZero(n);
-  ws.l33q.setZero(n);
-  ws.row.setZero(n);
+  ws.mass.setZero(dof(), dof());
   return ws;
 }
 
@@ -70,70 +86,13 @@ double CraneModel::hoist_length(const VectorRef& q) const {
   return params_.nominal_length - params_.winch_radius * q(coord::kPhi);
 }
 
-void CraneModel::mass_matrix(const VectorRef& q, Eigen::Ref<MatrixXd> m, Workspace& ws) const {
-  const int n = modes();
-  const double r = params_.winch_radius, m2 = params_.payload_mass, mw = params_.winch_mass;
-  const double l = hoist_length(q), s = std::sin(q(coord::kTheta)), c = std::cos(q(coord::kTheta));
-  const auto qe = q.tail(n);
-  const RitzBasis& b = basis_;
-  const double l1q = b.lambda1().dot(qe), l2q = b.lambda2().dot(qe), l21q = b.lambda21().dot(qe);
-  ws.l11q.noalias() = b.lambda11() * qe;
-  ws.l22q.noalias() = b.lambda22() * qe;
-  const double pl = l + b.psi_tip().dot(qe);
-
-  m(0, 0) = m_total_;
-  m(0, 1) = r * s * (m2 + mu_ * (l + l1q));
-  m(0, 2) = -c * (m2 * pl + mu_ * (0.5 * l * l + l * l2q));
-  m(1, 1) = r * r * (0.5 * mw + m2 + mu_ * (params_.nominal_length + 2.0 * l1q + qe.dot(ws.l11q) / l));
-  m(1, 2) = 0.0;
-  m(2, 2) = m2 * pl * pl + mu_ * (l * l * l / 3.0 + 2.0 * l * l * l21q + l * qe.dot(ws.l22q));
-  if (n > 0) {
-    m.block(0, 3, 1, n) = -s * (m2 * b.psi_tip() + mu_ * l * b.lambda2());
-    ws.row.noalias() = qe.transpose() * b.lambda12();
-    m.block(1, 3, 1, n) = -r * (m2 * b.psi_tip() + mu_ * (l * b.lambda2() + ws.row));
-    m.block(2, 3, 1, n).setZero();
-    m.bottomRightCorner(n, n).noalias() = m2 * b.psi_tip().transpose() * b.psi_tip();
-    m.bottomRightCorner(n, n) += mu_ * l * b.lambda22();
-  }
-  symmetrize_from_upper(m);
+void CraneModel::mass_matrix(const VectorRef& q, Eigen::Ref<MatrixXd> m, Workspace&) const {
+  kernel_->mass_matrix(q.data(), m);
 }
 
 void CraneModel::mass_matrix_rate(const VectorRef& q, const VectorRef& qdot,
-                                  Eigen::Ref<MatrixXd> md, Workspace& ws) const {
-  const int n = modes();
-  const double r = params_.winch_radius, m2 = params_.payload_mass;
-  const double l = hoist_length(q), ld = -r * qdot(coord::kPhi);
-  const double th = q(coord::kTheta), thd = qdot(coord::kTheta);
-  const double s = std::sin(th), c = std::cos(th);
-  const auto qe = q.tail(n);
-  const auto qed = qdot.tail(n);
-  const RitzBasis& b = basis_;
-  const double l1q = b.lambda1().dot(qe), l2q = b.lambda2().dot(qe), l21q = b.lambda21().dot(qe);
-  const double l1qd = b.lambda1().dot(qed), l2qd = b.lambda2().dot(qed),
-               l21qd = b.lambda21().dot(qed);
-  ws.l11q.noalias() = b.lambda11() * qe;
-  ws.l22q.noalias() = b.lambda22() * qe;
-  const double pl = l + b.psi_tip().dot(qe), pld = ld + b.psi_tip().dot(qed);
-  const double q11q = qe.dot(ws.l11q), q22q = qe.dot(ws.l22q);
-
-  md(0, 0) = 0.0;
-  md(0, 1) = r * (c * thd * (m2 + mu_ * (l + l1q)) + s * mu_ * (ld + l1qd));
-  md(0, 2) = s * thd * (m2 * pl + mu_ * (0.5 * l * l + l * l2q)) -
-             c * (m2 * pld + mu_ * (l * ld + ld * l2q + l * l2qd));
-  md(1, 1) = r * r * mu_ * (2.0 * l1qd + 2.0 * qed.dot(ws.l11q) / l - q11q * ld / (l * l));
-  md(1, 2) = 0.0;
-  md(2, 2) = 2.0 * m2 * pl * pld +
-             mu_ * (l * l * ld + 4.0 * l * ld * l21q + 2.0 * l * l * l21qd + ld * q22q +
-                    2.0 * l * qed.dot(ws.l22q));
-  if (n > 0) {
-    md.block(0, 3, 1, n) =
-        -c * thd * (m2 * b.psi_tip() + mu_ * l * b.lambda2()) - s * mu_ * ld * b.lambda2();
-    ws.row.noalias() = qed.transpose() * b.lambda12();
-    md.block(1, 3, 1, n) = -r * mu_ * (ld * b.lambda2() + ws.row);
-    md.block(2, 3, 1, n).setZero();
-    md.bottomRightCorner(n, n) = mu_ * ld * b.lambda22();
-  }
-  symmetrize_from_upper(md);
+                                  Eigen::Ref<MatrixXd> md, Workspace&) const {
+  kernel_->mass_matrix_rate(q.data(), qdot.data(), md);
 }
 
 void CraneModel::stiffness_matrix(const VectorRef& q, Eigen::Ref<MatrixXd> k) const {
@@ -143,83 +102,18 @@ void CraneModel::stiffness_matrix(const VectorRef& q, Eigen::Ref<MatrixXd> k) co
 }
 
 void CraneModel::nonlinear_forces(const VectorRef& q, const VectorRef& qdot,
-                                  Eigen::Ref<VectorXd> f, Workspace& ws) const {
-  const int n = modes();
-  const double r = params_.winch_radius, m2 = params_.payload_mass, g = params_.gravity;
-  const double l = hoist_length(q);
-  const double th = q(coord::kTheta);
-  const double s = std::sin(th), c = std::cos(th);
-  const double xd = qdot(coord::kXa), phd = qdot(coord::kPhi), thd = qdot(coord::kTheta);
-  const auto qe = q.tail(n);
-  const auto qed = qdot.tail(n);
-  const RitzBasis& b = basis_;
-
-  // -Mdot qdot (mass_matrix_rate also fills ws.l11q, ws.l22q for q_e).
-  mass_matrix_rate(q, qdot, ws.mass_rate, ws);
-  f.noalias() = -ws.mass_rate * qdot;
-
-  const double l1q = b.lambda1().dot(qe), l2q = b.lambda2().dot(qe), l21q = b.lambda21().dot(qe);
-  const double pl = l + b.psi_tip().dot(qe);
-  const double q11q = qe.dot(ws.l11q), q22q = qe.dot(ws.l22q);
-  const double gp = m2 * pl + mu_ * (0.5 * l * l + l * l2q);  // int of P dm over span + payload
-  const double psil2_qed = (m2 * b.psi_tip() + mu_ * l * b.lambda2()).dot(qed);
-  ws.l22qd.noalias() = b.lambda22() * qed;
-  ws.l33q.noalias() = b.lambda33() * qe;
-
-  // dT/dtheta
-  const double dt_dth = xd * phd * r * c * (m2 + mu_ * (l + l1q)) + xd * thd * s * gp +
-                        xd * (-c) * psil2_qed;
-  // dT/dl, then dT/dphi = -r dT/dl
-  const double dt_dl = xd * phd * r * s * mu_ + xd * thd * (-c) * (m2 + mu_ * (l + l2q)) +
-                       xd * (-s) * mu_ * b.lambda2().dot(qed) +
-                       0.5 * phd * phd * (-r * r * mu_ * q11q / (l * l)) +
-                       phd * (-r * mu_) * b.lambda2().dot(qed) +
-                       0.5 * thd * thd * (2.0 * m2 * pl + mu_ * (l * l + 4.0 * l * l21q + q22q)) +
-                       0.5 * mu_ * qed.dot(ws.l22qd);
-  f(coord::kPhi) += -r * dt_dl;
-  f(coord::kTheta) += dt_dth;
-
-  // Gravity and the length-dependence of the strain energy: -(dV/dq) + K q.
-  f(coord::kPhi) += -0.5 * ea_ * r * qe.dot(ws.l33q) / (l * l) -
-                    g * r * c * (m2 + mu_ * (l + l2q));
-  f(coord::kTheta) += -g * s * gp;
-
-  if (n > 0) {
-    // dT/dq_e
-    ws.l12qd.noalias() = b.lambda12() * qed;
-    auto fe = f.tail(n);
-    fe += (xd * phd * r * s * mu_) * b.lambda1().transpose();
-    fe += (-xd * thd * c) * (m2 * b.psi_tip() + mu_ * l * b.lambda2()).transpose();
-    fe += (phd * phd * r * r * mu_) * (b.lambda1().transpose() + ws.l11q / l);
-    fe += (-r * mu_ * phd) * ws.l12qd;
-    fe += (thd * thd) * (m2 * pl * b.psi_tip().transpose() +
-                         mu_ * (l * l * b.lambda21().transpose() + l * ws.l22q));
-    fe += (g * c) * (m2 * b.psi_tip() + mu_ * l * b.lambda2()).transpose();
-  }
+                                  Eigen::Ref<VectorXd> f, Workspace&) const {
+  kernel_->nonlinear_forces(q.data(), qdot.data(), f.data());
 }
 
 void CraneModel::forward_dynamics(const VectorRef& q, const VectorRef& qdot,
                                   const Eigen::Vector2d& u, Eigen::Ref<VectorXd> qddot,
-                                  Workspace& ws) const {
-  const int n = modes();
-  nonlinear_forces(q, qdot, ws.rhs, ws);
-  ws.rhs(coord::kXa) += u(0);
-  ws.rhs(coord::kPhi) += u(1);
-  ws.rhs(coord::kTheta) -= params_.sway_damping * qdot(coord::kTheta);
-  if (n > 0) {
-    ws.rhs.tail(n).noalias() -= damping_.bottomRightCorner(n, n) * qdot.tail(n);
-    ws.rhs.tail(n) -= (ea_ / hoist_length(q)) * ws.l33q;  // K q; l33q set by nonlinear_forces
-  }
-  mass_matrix(q, ws.mass, ws);
-  ws.llt.compute(ws.mass);
-  qddot = ws.rhs;
-  ws.llt.solveInPlace(qddot);
+                                  Workspace&) const {
+  kernel_->forward_dynamics(q.data(), qdot.data(), u.data(), qddot.data());
 }
 
-double CraneModel::kinetic_energy(const VectorRef& q, const VectorRef& qdot, Workspace& ws) const {
-  mass_matrix(q, ws.mass, ws);
-  ws.rhs.noalias() = ws.mass.selfadjointView<Eigen::Upper>() * qdot;
-  return 0.5 * qdot.dot(ws.rhs);
+double CraneModel::kinetic_energy(const VectorRef& q, const VectorRef& qdot, Workspace&) const {
+  return kernel_->kinetic_energy(q.data(), qdot.data());
 }
 
 double CraneModel::elastic_energy(const VectorRef& q) const {

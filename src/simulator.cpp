@@ -97,7 +97,7 @@ class Probe {
   }
 
   // Appends one row; check(t, x) must have been called for this (t, x) just before.
-  void record(double t, const VectorXd& x, const Validity& v, TimeSeries& ts) const {
+  void record(double t, const VectorXd& x, const Validity& v, TimeSeries& ts) {
     const int d = model_.dof();
     const auto q = x.head(d);
     const auto qd = x.segment(d, d);
@@ -107,8 +107,7 @@ class Probe {
     const Eigen::Vector2d p = model_.payload_position(q), pv = model_.payload_velocity(q, qd);
     out.insert(out.end(), {p(0), p(1), pv(0), pv(1), u_(0), u_(1), v.hoist_length,
                            v.tension.winch, v.tension.payload});
-    // ws_.mass holds M(q) from the forward_dynamics call in check().
-    const double kinetic = 0.5 * qd.dot(ws_.mass.selfadjointView<Eigen::Upper>() * qd);
+    const double kinetic = model_.kinetic_energy(q, qd, ws_);
     const double potential = model_.potential_energy(q);
     out.insert(out.end(), {kinetic, potential, kinetic + potential, x(2 * d), x(2 * d + 1)});
   }

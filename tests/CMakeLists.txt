@@ -10,3 +10,10 @@ function(cranelab_add_test name)
 endfunction()
 
 cranelab_add_test(test_integrators test_integrators.cpp)
+cranelab_add_test(test_rigid_reduction test_rigid_reduction.cpp)
+cranelab_add_test(test_scenario test_scenario.cpp)
+cranelab_add_test(test_output_writer test_output_writer.cpp)
+
+add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh
+         $<TARGET_FILE:cranelab_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_test PROPERTIES TIMEOUT 300 ENVIRONMENT PYTHON=/usr/bin/python3)

@@ -14,13 +14,18 @@
 // The model is stateless: parameters only. Anything evaluated per call lives in a Workspace.
 #pragma once
 
-#include <Eigen/Cholesky>
+#include <memory>
+
 #include <Eigen/Core>
 
 #include "cranelab/crane_params.h"
 #include "cranelab/ritz_basis.h"
 
 namespace cranelab {
+
+namespace detail {
+class DynamicsKernel;
+}
 
 namespace coord {
 inline constexpr int kXa = 0;
@@ -44,17 +49,19 @@ struct HangingEquilibrium {
 
 class CraneModel {
  public:
-  // Preallocated scratch for one evaluation thread; make one per thread with make_workspace().
+  // Per-thread scratch. The evaluations keep their temporaries in fixed-size or bounded stack
+  // storage (src/dynamics_kernel.cpp), so this holds only what callers may want to reuse.
   struct Workspace {
-    Eigen::MatrixXd mass, mass_rate;
-    Eigen::LLT<Eigen::MatrixXd> llt;
-    Eigen::VectorXd rhs, f_non, dtdq;
-    Eigen::VectorXd l11q, l22q, l12qd, l11qd, l22qd, l33q;  // Lambda products, N each
-    Eigen::RowVectorXd row;                     // N entries
+    Eigen::MatrixXd mass;  // M(q) of the last kinetic_energy() call
   };
 
   // Validates the parameters (throws std::invalid_argument) and builds the basis.
   explicit CraneModel(CraneParams params);
+  ~CraneModel();
+  CraneModel(const CraneModel& other);
+  CraneModel& operator=(const CraneModel& other);
+  CraneModel(CraneModel&&) noexcept;
+  CraneModel& operator=(CraneModel&&) noexcept;
 
   const CraneParams& params() const { return params_; }
   const RitzBasis& basis() const { return basis_; }
@@ -108,6 +115,8 @@ class CraneModel {
   double mu_ = 0.0;   // rho_c A
   double ea_ = 0.0;   // E A
   double m_total_ = 0.0;  // m1 + mw + m2 + rho_c A L
+  std::unique_ptr<detail::DynamicsKernel> kernel_;
+  void build_kernel();
 };
 
 }  // namespace cranelab

@@ -1,16 +1,16 @@
 #include "cvode_integrator.h"
 
+#include <cvode/cvode_ls.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
 #include <cassert>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
-
-#include <cvode/cvode_ls.h>
-#include <nvector/nvector_serial.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
 
 #include "integrator_checks.h"
 
@@ -29,6 +29,13 @@ StepStatus status_from_flag(int flag) {
     default:  // CV_ERR_FAILURE, CV_CONV_FAILURE, CV_TOO_CLOSE, CV_TOO_MUCH_ACC, solver failures
       return StepStatus::kStepSizeCollapse;
   }
+}
+
+void add(IntegratorStats& sum, const IntegratorStats& more) {
+  sum.steps += more.steps;
+  sum.rejected_steps += more.rejected_steps;
+  sum.rhs_evaluations += more.rhs_evaluations;
+  sum.jacobian_evaluations += more.jacobian_evaluations;
 }
 
 }  // namespace
@@ -60,8 +67,9 @@ void CvodeIntegrator::free_solver() {
 
 void CvodeIntegrator::check(int flag, const char* call) const {
   if (flag < 0) {
-    throw std::runtime_error(std::string("cvode: ") + call + " failed with flag " + std::to_string(flag) +
-                             (last_message_[0] != '\0' ? std::string(": ") + last_message_ : std::string()));
+    throw std::runtime_error(
+        std::string("cvode: ") + call + " failed with flag " + std::to_string(flag) +
+        (last_message_[0] != '\0' ? std::string(": ") + last_message_ : std::string()));
   }
 }
 
@@ -76,7 +84,8 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
   t_previous_ = t0;
   has_step_ = false;
   steps_since_initialize_ = 0;
-  earlier_runs_ = {};
+  carried_ = {};
+  linear_solver_reset_pending_ = false;
   last_flag_ = 0;
   last_message_[0] = '\0';
   rhs_exception_ = nullptr;
@@ -104,13 +113,15 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
   // Per CVode call, hence moot in CV_ONE_STEP mode; step() counts max_steps itself.
   check(CVodeSetMaxNumSteps(cvode_, options_.max_steps), "CVodeSetMaxNumSteps");
   if (options_.max_step > 0.0) check(CVodeSetMaxStep(cvode_, options_.max_step), "CVodeSetMaxStep");
-  if (options_.initial_step > 0.0) check(CVodeSetInitStep(cvode_, options_.initial_step), "CVodeSetInitStep");
+  if (options_.initial_step > 0.0)
+    check(CVodeSetInitStep(cvode_, options_.initial_step), "CVodeSetInitStep");
 }
 
 void CvodeIntegrator::reinitialize(double t, const Eigen::VectorXd& x) {
   integrator_checks::require_initialized(name(), cvode_ != nullptr);
   integrator_checks::require_dimension(name(), *system_, x);
-  earlier_runs_ = stats();  // CVodeReInit zeroes CVODE's counters
+  add(carried_, integrator_counters());  // CVodeReInit zeroes these
+  linear_solver_reset_pending_ = true;
   x_ = x;
   output_buffer_ = x;
   check(CVodeReInit(cvode_, t, output_), "CVodeReInit");
@@ -128,11 +139,17 @@ StepStatus CvodeIntegrator::step(double t_stop) {
   // hmin is absolute in CVODE; ours is relative to |t| + 1. Failure (hmin > hmax at huge |t|)
   // keeps the previous floor.
   CVodeSetMinStep(cvode_, options_.min_step * (std::abs(t_) + 1.0));
-  last_flag_ = CVodeSetStopTime(cvode_, t_stop);  // cleared by CVODE once reached
+  last_flag_ = CVodeSetStopTime(cvode_, t_stop);             // cleared by CVODE once reached
   if (last_flag_ < 0) return StepStatus::kStepSizeCollapse;  // only if t_stop is behind CVODE's tn
 
+  if (linear_solver_reset_pending_)
+    add(carried_, linear_solver_counters());  // this CVode call zeroes them
   sunrealtype t_reached = t_;
   last_flag_ = CVode(cvode_, t_stop, output_, &t_reached, CV_ONE_STEP);
+  long steps = 0;
+  CVodeGetNumSteps(cvode_, &steps);
+  linear_solver_reset_pending_ =
+      steps == 0;  // CVODE redoes its initial setup until a step succeeds
   if (rhs_exception_) {
     std::exception_ptr exception = rhs_exception_;
     rhs_exception_ = nullptr;
@@ -152,7 +169,8 @@ StepStatus CvodeIntegrator::step(double t_stop) {
 void CvodeIntegrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
   assert(x.size() == x_.size());
   if (!integrator_checks::within_step(t, t_previous_, t_)) {
-    x.setConstant(std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
+    x.setConstant(
+        std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
     return;
   }
   if (!has_step_) {
@@ -165,20 +183,34 @@ void CvodeIntegrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const
   }
 }
 
-IntegratorStats CvodeIntegrator::stats() const {
-  IntegratorStats stats = earlier_runs_;
-  if (cvode_ == nullptr) return stats;
-  long steps = 0, rhs = 0, linear_rhs = 0, error_test_failures = 0, solve_failures = 0, jacobians = 0;
+IntegratorStats CvodeIntegrator::integrator_counters() const {
+  long steps = 0, rhs = 0, error_test_failures = 0, solve_failures = 0;
   CVodeGetNumSteps(cvode_, &steps);
   CVodeGetNumRhsEvals(cvode_, &rhs);
-  CVodeGetNumLinRhsEvals(cvode_, &linear_rhs);  // difference-quotient Jacobian columns
   CVodeGetNumErrTestFails(cvode_, &error_test_failures);
   CVodeGetNumStepSolveFails(cvode_, &solve_failures);  // steps rejected for Newton non-convergence
+  IntegratorStats counters;
+  counters.steps = steps;
+  counters.rhs_evaluations = rhs;
+  counters.rejected_steps = error_test_failures + solve_failures;
+  return counters;
+}
+
+IntegratorStats CvodeIntegrator::linear_solver_counters() const {
+  long linear_rhs = 0, jacobians = 0;
+  CVodeGetNumLinRhsEvals(cvode_, &linear_rhs);  // difference-quotient Jacobian columns
   CVodeGetNumJacEvals(cvode_, &jacobians);
-  stats.steps += steps;
-  stats.rhs_evaluations += rhs + linear_rhs;
-  stats.rejected_steps += error_test_failures + solve_failures;
-  stats.jacobian_evaluations += jacobians;
+  IntegratorStats counters;
+  counters.rhs_evaluations = linear_rhs;
+  counters.jacobian_evaluations = jacobians;
+  return counters;
+}
+
+IntegratorStats CvodeIntegrator::stats() const {
+  IntegratorStats stats = carried_;
+  if (cvode_ == nullptr) return stats;
+  add(stats, integrator_counters());
+  add(stats, linear_solver_counters());
   return stats;
 }
 

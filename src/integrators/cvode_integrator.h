@@ -21,13 +21,13 @@
 // three small mallocs every time the Jacobian is refreshed (typically every ~20 steps).
 #pragma once
 
-#include <exception>
-
 #include <cvode/cvode.h>
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
 #include <sundials/sundials_matrix.h>
 #include <sundials/sundials_nvector.h>
+
+#include <exception>
 
 #include "cranelab/integrator.h"
 
@@ -65,6 +65,10 @@ class CvodeIntegrator final : public Integrator {
                        void* user_data);
   void free_solver();
   void check(int flag, const char* call) const;  // setup failures throw std::runtime_error
+  // CVodeReInit zeroes the integrator's counters at once, the linear solver's ones only when the
+  // next CVode call redoes its initial setup; they are carried over at those two moments.
+  IntegratorStats integrator_counters() const;
+  IntegratorStats linear_solver_counters() const;
 
   IntegratorOptions options_;
   OdeSystem* system_ = nullptr;
@@ -82,11 +86,13 @@ class CvodeIntegrator final : public Integrator {
   double t_previous_ = 0.0;
   bool has_step_ = false;
   long steps_since_initialize_ = 0;
-  IntegratorStats earlier_runs_;  // counters of runs before the last CVodeReInit (which zeroes them)
+  IntegratorStats carried_;  // counters CVODE has zeroed since initialize()
+  bool linear_solver_reset_pending_ = false;
 
   int last_flag_ = 0;
   char last_message_[256] = {};
-  std::exception_ptr rhs_exception_;  // an exception from the system, carried across CVODE's C frames
+  std::exception_ptr
+      rhs_exception_;  // an exception from the system, carried across CVODE's C frames
 };
 
 }  // namespace cranelab

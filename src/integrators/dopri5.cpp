@@ -38,8 +38,10 @@ constexpr double kExponent = 0.2 - kBeta * 0.75;
 constexpr double kMinErrorOld = 1e-4;
 // A non-finite step says nothing about the error: shrink like CVODE after a failed RHS (ETACF).
 constexpr double kNonFiniteShrink = 0.25;
-// Hairer stretches the last step by up to 1% rather than leave a sliver before t_stop.
+// Hairer stretches the last step by up to 1% rather than leave a sliver before t_stop; against
+// max_step only roundoff is allowed.
 constexpr double kLandingStretch = 1.01;
+constexpr double kMaxStepSlack = 1e-9;
 
 }  // namespace
 
@@ -49,8 +51,8 @@ void Dopri5Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
   integrator_checks::require_dimension(name(), system, x0);
   system_ = &system;
   const Eigen::Index n = x0.size();
-  for (Eigen::VectorXd* v : {&x_, &k1_, &k2_, &k3_, &k4_, &k5_, &k6_, &k7_, &stage_, &x_new_, &dense0_,
-                             &dense1_, &dense2_, &dense3_, &dense4_}) {
+  for (Eigen::VectorXd* v : {&x_, &k1_, &k2_, &k3_, &k4_, &k5_, &k6_, &k7_, &stage_, &x_new_,
+                             &dense0_, &dense1_, &dense2_, &dense3_, &dense4_}) {
     v->setZero(n);
   }
   stats_ = {};
@@ -121,7 +123,8 @@ double Dopri5Integrator::attempt(double h, double t_new) {
 
   // Any NaN/Inf in x_new_ or k7_ (which carry all earlier stages) makes the norm non-finite.
   stage_ = h * (kE1 * k1_ + kE3 * k3_ + kE4 * k4_ + kE5 * k5_ + kE6 * k6_ + kE7 * k7_);
-  const double sum = (stage_.array() / (options_.atol + options_.rtol * x_.array().abs().max(x_new_.array().abs())))
+  const double sum = (stage_.array() /
+                      (options_.atol + options_.rtol * x_.array().abs().max(x_new_.array().abs())))
                          .square()
                          .sum();
   return std::sqrt(sum / static_cast<double>(x_.size()));
@@ -150,7 +153,9 @@ StepStatus Dopri5Integrator::step(double t_stop) {
   h_ = std::max(h_, h_floor);
   for (;;) {
     if (options_.max_step > 0.0) h_ = std::min(h_, options_.max_step);
-    const bool landing = t_ + kLandingStretch * h_ >= t_stop;
+    double reach = kLandingStretch * h_;
+    if (options_.max_step > 0.0) reach = std::min(reach, (1.0 + kMaxStepSlack) * options_.max_step);
+    const bool landing = t_ + reach >= t_stop;
     const double t_new = landing ? t_stop : t_ + h_;
     const double h = t_new - t_;
 
@@ -171,7 +176,8 @@ StepStatus Dopri5Integrator::step(double t_stop) {
       continue;
     }
 
-    // Accepted. PI controller: h_new = h / fac, fac = err^(0.2 - 0.75 beta) / err_old^beta / safety.
+    // Accepted. PI controller: h_new = h / fac, fac = err^(0.2 - 0.75 beta) / err_old^beta /
+    // safety.
     double factor = factor_error / std::pow(error_old_, kBeta) / kSafety;
     factor = std::clamp(factor, 1.0 / kMaxFactor, 1.0 / kMinFactor);
     double h_next = h / factor;
@@ -197,7 +203,8 @@ StepStatus Dopri5Integrator::step(double t_stop) {
 void Dopri5Integrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
   assert(x.size() == x_.size());
   if (!integrator_checks::within_step(t, t_previous_, t_)) {
-    x.setConstant(std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
+    x.setConstant(
+        std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
     return;
   }
   if (!has_step_) {

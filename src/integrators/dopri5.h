@@ -52,9 +52,10 @@ class Dopri5Integrator final : public Integrator {
 
   double t_ = 0.0;
   double t_previous_ = 0.0;
-  double h_ = 0.0;           // proposal for the next step; 0 = not chosen yet
-  double error_old_ = 1e-4;  // previous accepted error norm, for the PI controller (Hairer's facold)
-  bool rejected_ = false;    // the last attempt was rejected: the next accepted step may not grow
+  double h_ = 0.0;  // proposal for the next step; 0 = not chosen yet
+  double error_old_ =
+      1e-4;                // previous accepted error norm, for the PI controller (Hairer's facold)
+  bool rejected_ = false;  // the last attempt was rejected: the next accepted step may not grow
   bool has_step_ = false;
   bool start_finite_ = false;
   long steps_since_initialize_ = 0;

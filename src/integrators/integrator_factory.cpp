@@ -1,4 +1,5 @@
 // make_integrator(), the option checks and the name <-> kind mapping.
+#include <cmath>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -35,12 +36,13 @@ std::string allowed_names() {
   return names;
 }
 
-[[noreturn]] void throw_out_of_range(std::string_view option, const std::string& value, std::string_view range) {
+[[noreturn]] void throw_out_of_range(std::string_view option, const std::string& value,
+                                     std::string_view range) {
   throw std::invalid_argument("integrator option " + std::string(option) + " = " + value +
                               " is outside the allowed range " + std::string(range));
 }
 
-void require(bool ok, std::string_view option, double value, std::string_view range) {
+void require(bool ok, std::string_view option, double value, const std::string& range) {
   if (!ok) throw_out_of_range(option, integrator_checks::format_number(value), range);
 }
 
@@ -48,15 +50,19 @@ void validate(const IntegratorOptions& o) {
   const double kEpsilon = std::numeric_limits<double>::epsilon();
   require(o.rtol > 0.0 && o.rtol < 1.0, "rtol", o.rtol, "(0, 1)");
   require(o.atol > 0.0 && std::isfinite(o.atol), "atol", o.atol, "(0, inf)");
-  require(o.fixed_step > 0.0 && std::isfinite(o.fixed_step), "fixed_step", o.fixed_step, "(0, inf) s");
+  require(o.fixed_step > 0.0 && std::isfinite(o.fixed_step), "fixed_step", o.fixed_step,
+          "(0, inf) s");
   require(o.initial_step >= 0.0 && std::isfinite(o.initial_step), "initial_step", o.initial_step,
           "[0, inf) s (0 = chosen by the method)");
-  require(o.max_step >= 0.0 && std::isfinite(o.max_step), "max_step", o.max_step, "[0, inf) s (0 = unlimited)");
+  require(o.max_step >= 0.0 && std::isfinite(o.max_step), "max_step", o.max_step,
+          "[0, inf) s (0 = unlimited)");
   // Below machine epsilon t + h could equal t and the step would not advance.
-  require(o.min_step >= kEpsilon && o.min_step < 1.0, "min_step", o.min_step, "[2.2e-16, 1)");
+  require(o.min_step >= kEpsilon && o.min_step < 1.0, "min_step", o.min_step,
+          "[" + integrator_checks::format_number(kEpsilon) + ", 1) (relative to |t| + 1)");
   if (o.max_steps <= 0) throw_out_of_range("max_steps", std::to_string(o.max_steps), "[1, inf)");
   if (o.cvode_max_order < 1 || o.cvode_max_order > 5) {
-    throw_out_of_range("cvode_max_order", std::to_string(o.cvode_max_order), "1..5 (BDF is unstable above 5)");
+    throw_out_of_range("cvode_max_order", std::to_string(o.cvode_max_order),
+                       "1..5 (BDF is unstable above 5)");
   }
 }
 
@@ -66,14 +72,16 @@ IntegratorKind parse_integrator_kind(std::string_view name) {
   for (const KindName& entry : kKindNames) {
     if (entry.name == name) return entry.kind;
   }
-  throw std::invalid_argument("integrator \"" + std::string(name) + "\" is not one of: " + allowed_names());
+  throw std::invalid_argument("integrator \"" + std::string(name) +
+                              "\" is not one of: " + allowed_names());
 }
 
 std::string_view to_string(IntegratorKind kind) {
   for (const KindName& entry : kKindNames) {
     if (entry.kind == kind) return entry.name;
   }
-  throw std::invalid_argument("to_string: unknown IntegratorKind " + std::to_string(static_cast<int>(kind)));
+  throw std::invalid_argument("to_string: unknown IntegratorKind " +
+                              std::to_string(static_cast<int>(kind)));
 }
 
 std::unique_ptr<Integrator> make_integrator(IntegratorKind kind, const IntegratorOptions& options) {
@@ -86,7 +94,8 @@ std::unique_ptr<Integrator> make_integrator(IntegratorKind kind, const Integrato
     case IntegratorKind::kCvodeBdf:
       return std::make_unique<CvodeIntegrator>(options);
   }
-  throw std::invalid_argument("make_integrator: unknown IntegratorKind " + std::to_string(static_cast<int>(kind)));
+  throw std::invalid_argument("make_integrator: unknown IntegratorKind " +
+                              std::to_string(static_cast<int>(kind)));
 }
 
 }  // namespace cranelab

@@ -21,7 +21,8 @@ void Rk4Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vector
   integrator_checks::require_dimension(name(), system, x0);
   system_ = &system;
   const Eigen::Index n = x0.size();
-  for (Eigen::VectorXd* v : {&x_, &f_, &x_previous_, &f_previous_, &k2_, &k3_, &k4_, &stage_, &x_new_, &f_new_}) {
+  for (Eigen::VectorXd* v :
+       {&x_, &f_, &x_previous_, &f_previous_, &k2_, &k3_, &k4_, &stage_, &x_new_, &f_new_}) {
     v->setZero(n);
   }
   stats_ = {};
@@ -94,7 +95,8 @@ StepStatus Rk4Integrator::step(double t_stop) {
 void Rk4Integrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
   assert(x.size() == x_.size());
   if (!integrator_checks::within_step(t, t_previous_, t_)) {
-    x.setConstant(std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
+    x.setConstant(
+        std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
     return;
   }
   if (!has_step_) {

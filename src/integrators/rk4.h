@@ -49,7 +49,7 @@ class Rk4Integrator final : public Integrator {
   bool has_step_ = false;      // dense output exists only after a step since the last restart
   bool start_finite_ = false;  // x and f at the last restart are finite
   double grid_origin_ = 0.0;
-  long grid_index_ = 0;    // grid points are grid_origin_ + i * fixed_step: no drift over long runs
+  long grid_index_ = 0;  // grid points are grid_origin_ + i * fixed_step: no drift over long runs
   long steps_since_initialize_ = 0;
 
   Eigen::VectorXd x_, f_;                    // state and f(t_, x_) = next step's first stage

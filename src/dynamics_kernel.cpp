@@ -1,0 +1,233 @@
+// The equations of motion (2.6) from the energies of thesis Section 2.4. With mu = rho_c A,
+// l = L - r phi, P_l = l + Psi_l q_e, s = sin(theta), c = cos(theta):
+//   M11 = m1 + mw + m2 + mu L
+//   M12 = r s (m2 + mu (l + Lambda_1 q_e))
+//   M13 = -c (m2 P_l + mu (l^2/2 + l Lambda_2 q_e))
+//   M14 = -s (m2 Psi_l + mu l Lambda_2)
+//   M22 = r^2 (mw/2 + m2 + mu (L + 2 Lambda_1 q_e + q_e' Lambda_11 q_e / l))
+//   M24 = -r (m2 Psi_l + mu (l Lambda_2 + q_e' Lambda_12))
+//   M33 = m2 P_l^2 + mu (l^3/3 + 2 l^2 Lambda_21 q_e + l q_e' Lambda_22 q_e)
+//   M44 = m2 Psi_l' Psi_l + mu l Lambda_22,     M23 = M34 = 0
+//   V   = E A q_e' Lambda_33 q_e / (2 l) - g c (m2 P_l + mu (l^2/2 + l Lambda_2 q_e))
+// and f_non = -Mdot qdot + (dT/dq)' - (dV/dq)' + K q, with d/dphi = -r d/dl.
+#include "dynamics_kernel.h"
+
+namespace cranelab::detail {
+namespace {
+
+template <int N>
+struct Types {
+  static constexpr bool kFixed = N != Eigen::Dynamic;
+  static constexpr int kMaxN = kFixed ? N : kMaxModes;
+  static constexpr int kD = kFixed ? 3 + N : Eigen::Dynamic;
+  static constexpr int kMaxD = 3 + kMaxN;
+  using Vec = Eigen::Matrix<double, N, 1, 0, kMaxN, 1>;
+  using Row = Eigen::Matrix<double, 1, N, Eigen::RowMajor, 1, kMaxN>;
+  using Mat = Eigen::Matrix<double, N, N, 0, kMaxN, kMaxN>;
+  using VecD = Eigen::Matrix<double, kD, 1, 0, kMaxD, 1>;
+  using MatD = Eigen::Matrix<double, kD, kD, 0, kMaxD, kMaxD>;
+};
+
+template <int N>
+class Kernel final : public DynamicsKernel {
+  using T = Types<N>;
+  using Vec = typename T::Vec;
+  using Row = typename T::Row;
+  using Mat = typename T::Mat;
+  using VecD = typename T::VecD;
+  using MatD = typename T::MatD;
+
+ public:
+  Kernel(const KernelParams& kp, const RitzBasis& b, const Eigen::MatrixXd& dee)
+      : p_(kp), n_(b.modes()) {
+    l1_ = b.lambda1();
+    l2_ = b.lambda2();
+    l21_ = b.lambda21();
+    psi_ = b.psi_tip();
+    l11_ = b.lambda11();
+    l12_ = b.lambda12();
+    l22_ = b.lambda22();
+    l33_ = b.lambda33();
+    dee_ = dee.size() ? Mat(dee) : Mat(Mat::Zero(n_, n_));
+    m44_const_ = p_.m2 * psi_.transpose() * psi_;
+    tip_load_ = p_.m2 * psi_;  // m2 Psi_l
+  }
+
+  // Quantities every evaluation needs, computed once.
+  struct Terms {
+    double s, c, l, p_l, l1q, l2q, l21q, q11q, q22q;
+    Vec l11q, l22q;
+    Row qe_l12;  // q_e' Lambda_12
+  };
+
+  void terms(const double* q, Terms& t) const {
+    const Eigen::Map<const Vec> qe(q + 3, n_);
+    t.s = std::sin(q[2]);
+    t.c = std::cos(q[2]);
+    t.l = p_.L - p_.r * q[1];
+    t.l1q = l1_.dot(qe);
+    t.l2q = l2_.dot(qe);
+    t.l21q = l21_.dot(qe);
+    t.p_l = t.l + psi_.dot(qe);
+    t.l11q.noalias() = l11_ * qe;
+    t.l22q.noalias() = l22_ * qe;
+    t.q11q = qe.dot(t.l11q);
+    t.q22q = qe.dot(t.l22q);
+    t.qe_l12.noalias() = qe.transpose() * l12_;
+  }
+
+  template <class Out>
+  void fill_mass(const Terms& t, Out& m) const {
+    const double r = p_.r, m2 = p_.m2, mu = p_.mu, l = t.l;
+    m(0, 0) = p_.m_total;
+    m(0, 1) = r * t.s * (m2 + mu * (l + t.l1q));
+    m(0, 2) = -t.c * (m2 * t.p_l + mu * (0.5 * l * l + l * t.l2q));
+    m(1, 1) = r * r * (0.5 * p_.mw + m2 + mu * (p_.L + 2.0 * t.l1q + t.q11q / l));
+    m(1, 2) = 0.0;
+    m(2, 2) = m2 * t.p_l * t.p_l + mu * (l * l * l / 3.0 + 2.0 * l * l * t.l21q + l * t.q22q);
+    if (has_modes()) {
+      m.block(0, 3, 1, n_) = -t.s * (tip_load_ + (mu * l) * l2_);
+      m.block(1, 3, 1, n_) = -r * (tip_load_ + mu * (l * l2_ + t.qe_l12));
+      m.block(2, 3, 1, n_).setZero();
+      m.bottomRightCorner(n_, n_) = m44_const_ + (mu * l) * l22_;
+    }
+    for (int j = 0; j < 3 + n_; ++j)
+      for (int i = j + 1; i < 3 + n_; ++i) m(i, j) = m(j, i);
+  }
+
+  template <class Out>
+  void fill_mass_rate(const Terms& t, const double* qdp, Out& md) const {
+    const Eigen::Map<const Vec> qed(qdp + 3, n_);
+    const double r = p_.r, m2 = p_.m2, mu = p_.mu, l = t.l;
+    const double ld = -r * qdp[1], thd = qdp[2];
+    const double l1qd = l1_.dot(qed), l2qd = l2_.dot(qed), l21qd = l21_.dot(qed);
+    const double pld = ld + psi_.dot(qed);
+    md(0, 0) = 0.0;
+    md(0, 1) = r * (t.c * thd * (m2 + mu * (l + t.l1q)) + t.s * mu * (ld + l1qd));
+    md(0, 2) = t.s * thd * (m2 * t.p_l + mu * (0.5 * l * l + l * t.l2q)) -
+               t.c * (m2 * pld + mu * (l * ld + ld * t.l2q + l * l2qd));
+    md(1, 1) = r * r * mu * (2.0 * l1qd + 2.0 * qed.dot(t.l11q) / l - t.q11q * ld / (l * l));
+    md(1, 2) = 0.0;
+    md(2, 2) = 2.0 * m2 * t.p_l * pld +
+               mu * (l * l * ld + 4.0 * l * ld * t.l21q + 2.0 * l * l * l21qd + ld * t.q22q +
+                     2.0 * l * qed.dot(t.l22q));
+    if (has_modes()) {
+      md.block(0, 3, 1, n_) = (-t.c * thd) * (tip_load_ + (mu * l) * l2_) - (t.s * mu * ld) * l2_;
+      md.block(1, 3, 1, n_) = (-r * mu) * (ld * l2_ + qed.transpose() * l12_);
+      md.block(2, 3, 1, n_).setZero();
+      md.bottomRightCorner(n_, n_) = (mu * ld) * l22_;
+    }
+    for (int j = 0; j < 3 + n_; ++j)
+      for (int i = j + 1; i < 3 + n_; ++i) md(i, j) = md(j, i);
+  }
+
+  // f_non of (2.6).
+  void forces(const Terms& t, const double* q, const double* qdp, VecD& f) const {
+    const Eigen::Map<const Vec> qe(q + 3, n_), qed(qdp + 3, n_);
+    const Eigen::Map<const VecD> qd(qdp, 3 + n_);
+    const double r = p_.r, m2 = p_.m2, mu = p_.mu, g = p_.g, l = t.l, s = t.s, c = t.c;
+    const double xd = qdp[0], phd = qdp[1], thd = qdp[2];
+
+    MatD md(3 + n_, 3 + n_);
+    fill_mass_rate(t, qdp, md);
+    f.noalias() = -md * qd;
+
+    const double gp = m2 * t.p_l + mu * (0.5 * l * l + l * t.l2q);
+    const Row tip_span = tip_load_ + (mu * l) * l2_;  // m2 Psi_l + mu l Lambda_2
+    const double tip_span_qed = tip_span.dot(qed), l2qed = l2_.dot(qed);
+    const Vec l22qd = l22_ * qed;
+    const Vec l33q = l33_ * qe;
+
+    const double dt_dth =
+        xd * phd * r * c * (m2 + mu * (l + t.l1q)) + xd * thd * s * gp - xd * c * tip_span_qed;
+    const double dt_dl = xd * phd * r * s * mu - xd * thd * c * (m2 + mu * (l + t.l2q)) -
+                         xd * s * mu * l2qed - 0.5 * phd * phd * r * r * mu * t.q11q / (l * l) -
+                         phd * r * mu * l2qed +
+                         0.5 * thd * thd * (2.0 * m2 * t.p_l + mu * (l * l + 4.0 * l * t.l21q + t.q22q)) +
+                         0.5 * mu * qed.dot(l22qd);
+    f(1) += -r * dt_dl - 0.5 * p_.ea * r * qe.dot(l33q) / (l * l) - g * r * c * (m2 + mu * (l + t.l2q));
+    f(2) += dt_dth - g * s * gp;
+    if (has_modes()) {
+      auto fe = f.tail(n_);
+      fe += (xd * phd * r * s * mu) * l1_.transpose();
+      fe += (g * c - xd * thd * c) * tip_span.transpose();
+      fe += (phd * phd * r * r * mu) * (l1_.transpose() + t.l11q / l);
+      fe -= (r * mu * phd) * (l12_ * qed);
+      fe += (thd * thd) * (t.p_l * tip_load_.transpose() + mu * (l * l * l21_.transpose() + l * t.l22q));
+    }
+  }
+
+  void mass_matrix(const double* q, Eigen::Ref<Eigen::MatrixXd> m) const override {
+    Terms t;
+    terms(q, t);
+    fill_mass(t, m);
+  }
+  void mass_matrix_rate(const double* q, const double* qd,
+                        Eigen::Ref<Eigen::MatrixXd> md) const override {
+    Terms t;
+    terms(q, t);
+    fill_mass_rate(t, qd, md);
+  }
+  void nonlinear_forces(const double* q, const double* qd, double* f) const override {
+    Terms t;
+    terms(q, t);
+    VecD fv(3 + n_);
+    forces(t, q, qd, fv);
+    Eigen::Map<VecD>(f, 3 + n_) = fv;
+  }
+  void forward_dynamics(const double* q, const double* qdp, const double* u,
+                        double* qdd) const override {
+    Terms t;
+    terms(q, t);
+    VecD rhs(3 + n_);
+    forces(t, q, qdp, rhs);
+    rhs(0) += u[0];
+    rhs(1) += u[1];
+    rhs(2) -= p_.c_theta * qdp[2];
+    if (has_modes()) {
+      const Eigen::Map<const Vec> qe(q + 3, n_), qed(qdp + 3, n_);
+      rhs.tail(n_).noalias() -= dee_ * qed;
+      rhs.tail(n_).noalias() -= (p_.ea / t.l) * (l33_ * qe);
+    }
+    MatD m(3 + n_, 3 + n_);
+    fill_mass(t, m);
+    Eigen::LLT<MatD> llt(m);
+    Eigen::Map<VecD> out(qdd, 3 + n_);
+    out = llt.solve(rhs);
+  }
+  double kinetic_energy(const double* q, const double* qdp) const override {
+    Terms t;
+    terms(q, t);
+    MatD m(3 + n_, 3 + n_);
+    fill_mass(t, m);
+    const Eigen::Map<const VecD> qd(qdp, 3 + n_);
+    return 0.5 * qd.dot(m * qd);
+  }
+
+ private:
+  // Compile-time false for N = 0, so the mode blocks vanish instead of indexing past 3x3.
+  bool has_modes() const {
+    if constexpr (N == 0) return false;
+    else return n_ > 0;
+  }
+  KernelParams p_;
+  int n_;
+  Row l1_, l2_, l21_, psi_, tip_load_;
+  Mat l11_, l12_, l22_, l33_, dee_, m44_const_;
+};
+
+}  // namespace
+
+std::unique_ptr<DynamicsKernel> make_kernel(const KernelParams& kp, const RitzBasis& basis,
+                                            const Eigen::MatrixXd& cable_damping) {
+  switch (basis.modes()) {
+    case 0: return std::make_unique<Kernel<0>>(kp, basis, cable_damping);
+    case 1: return std::make_unique<Kernel<1>>(kp, basis, cable_damping);
+    case 2: return std::make_unique<Kernel<2>>(kp, basis, cable_damping);
+    case 3: return std::make_unique<Kernel<3>>(kp, basis, cable_damping);
+    case 4: return std::make_unique<Kernel<4>>(kp, basis, cable_damping);
+    default: return std::make_unique<Kernel<Eigen::Dynamic>>(kp, basis, cable_damping);
+  }
+}
+
+}  // namespace cranelab::detail
