@@ -28,7 +28,9 @@ CraneModel::CraneModel(CraneParams params) : params_(std::move(params)), basis_(
   if (n > 0) {
     if (params_.cable_damping_ratio >= 0.0) {
       damping_.bottomRightCorner(n, n) =
-          modal_damping_matrix(params_.cable_damping_ratio, params_.nominal_length);
+          modal_damping_matrix(params_.cable_damping_ratio, params_.cable_damping_length > 0.0
+                                                                ? params_.cable_damping_length
+                                                                : params_.nominal_length);
     } else if (params_.cable_damping.size() != 0) {
       damping_.bottomRightCorner(n, n) = params_.cable_damping;
       if (params_.allow_indefinite_damping && min_symmetric_eigenvalue(params_.cable_damping) < 0) {

@@ -99,6 +99,11 @@ void CraneParams::validate() const {
           min_eig));
     }
   }
+  if (cable_damping_length > 0.0 && !(cable_damping_length <= nominal_length)) {
+    throw std::invalid_argument(fmt::format(
+        "plant.cable_damping_length = {} [m] is out of range; allowed: (0, nominal_length = {}]",
+        cable_damping_length, nominal_length));
+  }
   if (cable_damping_ratio >= 0.0 && !(cable_damping_ratio < 1.0)) {
     throw std::invalid_argument(fmt::format(
         "plant.cable_damping_ratio = {} is out of range; allowed: [0, 1)", cable_damping_ratio));

@@ -40,6 +40,7 @@ toml::table plant_table(const CraneParams& p) {
   t.insert("modes", static_cast<int64_t>(p.modes));
   t.insert("cable_damping", matrix_array(p.cable_damping));
   if (p.cable_damping_ratio >= 0.0) t.insert("cable_damping_ratio", p.cable_damping_ratio);
+  if (p.cable_damping_length > 0.0) t.insert("cable_damping_length", p.cable_damping_length);
   t.insert("allow_indefinite_damping", p.allow_indefinite_damping);
   return t;
 }

@@ -338,7 +338,8 @@ void read_plant(const Reporter& rep, const toml::table* table, CraneParams& p) {
   std::vector<std::string_view> allowed;
   for (const ScalarField& f : plant_scalar_fields()) allowed.push_back(f.key);
   for (std::string_view k :
-       {"modes", "cable_damping", "cable_damping_ratio", "allow_indefinite_damping"}) {
+       {"modes", "cable_damping", "cable_damping_ratio", "cable_damping_length",
+        "allow_indefinite_damping"}) {
     allowed.push_back(k);
   }
   s.check_keys(allowed);
@@ -350,6 +351,9 @@ void read_plant(const Reporter& rep, const toml::table* table, CraneParams& p) {
   if (const auto m = s.integer("modes", 0, kMaxModes)) p.modes = static_cast<int>(*m);
   if (const auto z = s.number("cable_damping_ratio", Range{0.0, 1.0, false, true})) {
     p.cable_damping_ratio = *z;
+  }
+  if (const auto dl = s.number("cable_damping_length", Range{0.0, 1e300, true, false})) {
+    p.cable_damping_length = *dl;
   }
   if (const auto b = s.boolean("allow_indefinite_damping")) p.allow_indefinite_damping = *b;
 

@@ -71,7 +71,12 @@ class Probe {
         qdd_(model.dof()),
         min_length_(options.min_hoist_length > 0.0 ? options.min_hoist_length
                                                    : 0.01 * model.params().nominal_length),
-        slack_(options.slack_tension) {}
+        slack_(options.slack_tension),
+        // Tensions are differences of forces of order the hanging weight; allow their round-off
+        // below the threshold, so a cable released at exactly zero tension is not called slack.
+        slack_roundoff_(1e-9 * model.params().gravity *
+                        (model.params().payload_mass +
+                         model.mass_per_length() * model.params().nominal_length)) {}
 
   double min_length() const { return min_length_; }
 
@@ -92,7 +97,7 @@ class Probe {
     v.hoist_margin = v.hoist_length - min_length_;
     v.drum_margin = v.phi;
     v.sway_margin = std::numbers::pi / 2 - std::abs(v.theta);
-    v.slack_margin = std::min(v.tension.winch, v.tension.payload) - slack_;
+    v.slack_margin = std::min(v.tension.winch, v.tension.payload) - slack_ + slack_roundoff_;
     return v;
   }
 
@@ -120,6 +125,7 @@ class Probe {
   Eigen::Vector2d u_ = Eigen::Vector2d::Zero();
   double min_length_;
   double slack_;
+  double slack_roundoff_;
 };
 
 TimeSeries make_series_header(const CraneModel& model) {

@@ -96,6 +96,12 @@ std::vector<KeyCase> all_key_cases() {
   c.push_back({"[plant]", "cable_damping_ratio", "0",
                [](const Scenario& s) { return s.plant.cable_damping_ratio == 0.0; }, "-0.1",
                "-0.1 is out of range"});
+  c.push_back({"[plant]", "cable_damping_length", "4.5",
+               [](const Scenario& s) { return s.plant.cable_damping_length == 4.5; }, "6.0",
+               "plant.cable_damping_length = 6 [m] is out of range"});
+  c.push_back({"[plant]", "cable_damping_length", "4.5",
+               [](const Scenario& s) { return s.plant.cable_damping_length == 4.5; }, "0",
+               "plant.cable_damping_length = 0"});
   c.push_back({"[plant]", "allow_indefinite_damping", "true",
                [](const Scenario& s) { return s.plant.allow_indefinite_damping; }, "1",
                "1: expected a boolean"});

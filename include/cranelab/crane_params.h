@@ -29,6 +29,9 @@ struct CraneParams {
   // Modal damping ratio zeta in [0, 1); < 0 means unset. Replaces cable_damping (see
   // CraneModel::modal_damping_matrix for its definition).
   double cable_damping_ratio = -1.0;
+  // Free length l [m] at which cable_damping_ratio is met (the modes and D_ee depend on l);
+  // <= 0 means nominal_length. Must not exceed nominal_length.
+  double cable_damping_length = -1.0;
   // Accept a D_ee whose symmetric part is not positive semidefinite (it can feed energy into the
   // cable). Off by default; on, the model warns once.
   bool allow_indefinite_damping = false;

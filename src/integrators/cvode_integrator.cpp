@@ -110,6 +110,9 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
   // No Jacobian function: CVODE approximates it by difference quotients.
   check(CVodeSetLinearSolver(cvode_, linear_solver_, jacobian_), "CVodeSetLinearSolver");
   check(CVodeSetMaxOrd(cvode_, options_.cvode_max_order), "CVodeSetMaxOrd");
+  // BDF orders 3-5 are unstable for lightly damped modes near the imaginary axis (the cable's
+  // axial modes); stability-limit detection lets CVODE drop the order there instead of the step.
+  check(CVodeSetStabLimDet(cvode_, SUNTRUE), "CVodeSetStabLimDet");
   // Per CVode call, hence moot in CV_ONE_STEP mode; step() counts max_steps itself.
   check(CVodeSetMaxNumSteps(cvode_, options_.max_steps), "CVodeSetMaxNumSteps");
   if (options_.max_step > 0.0) check(CVodeSetMaxStep(cvode_, options_.max_step), "CVodeSetMaxStep");
