@@ -146,7 +146,9 @@ std::string format_summary_json(const Scenario& scenario, const SimulationResult
   t.insert("integrator_options", std::move(options));
   t.insert("duration", sim.duration);
   t.insert("output_interval", sim.output_interval);
-  t.insert("min_hoist_length", sim.min_hoist_length);
+  // The resolved value: a negative option means 1 % of L (see SimulationOptions).
+  t.insert("min_hoist_length", sim.min_hoist_length > 0.0 ? sim.min_hoist_length
+                                                         : 0.01 * scenario.plant.nominal_length);
   t.insert("slack_tension", sim.slack_tension);
   t.insert("plant", plant_table(scenario.plant));
   if (auto balance = energy_balance(result.series)) t.insert("energy_balance", std::move(*balance));
