@@ -122,7 +122,7 @@ double CraneModel::elastic_energy(const VectorRef& q) const {
   const int n = modes();
   if (n == 0) return 0.0;
   const auto qe = q.tail(n);
-  return 0.5 * ea_ / hoist_length(q) * qe.dot(basis_.lambda33() * qe);
+  return 0.5 * ea_ / hoist_length(q) * qe.dot(basis_.lambda33().lazyProduct(qe));
 }
 
 double CraneModel::gravity_energy(const VectorRef& q) const {
@@ -143,7 +143,7 @@ double CraneModel::dissipation_power(const VectorRef& qdot) const {
   double p = params_.sway_damping * qdot(coord::kTheta) * qdot(coord::kTheta);
   if (n > 0) {
     const auto qed = qdot.tail(n);
-    p += qed.dot(damping_.bottomRightCorner(n, n) * qed);
+    p += qed.dot(damping_.bottomRightCorner(n, n).lazyProduct(qed));
   }
   return p;
 }

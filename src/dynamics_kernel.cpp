@@ -12,6 +12,8 @@
 // and f_non = -Mdot qdot + (dT/dq)' - (dV/dq)' + K q, with d/dphi = -r d/dl.
 #include "dynamics_kernel.h"
 
+#include <limits>
+
 namespace cranelab::detail {
 namespace {
 
@@ -193,6 +195,12 @@ class Kernel final : public DynamicsKernel {
     fill_mass(t, m);
     Eigen::LLT<MatD> llt(m);
     Eigen::Map<VecD> out(qdd, 3 + n_);
+    if (llt.info() != Eigen::Success) {
+      // Not positive definite in floating point: report it as a non-finite result, which the
+      // simulator turns into a status, rather than returning a meaningless solve.
+      out.setConstant(std::numeric_limits<double>::quiet_NaN());
+      return;
+    }
     out = llt.solve(rhs);
   }
   double kinetic_energy(const double* q, const double* qdp) const override {

@@ -21,8 +21,9 @@
 // moves the quadrature nodes with the free span (the integration domain [r phi, L] depends on q).
 //
 // Every returned quantity also carries an "abs" companion: the sum of the magnitudes of the terms
-// that make it up (Cauchy-Schwarz |J_i||J_j| for inner products). That is the scale round-off
-// errors are relative to, and tests use it as the size of the largest term.
+// that make it up (for the inner products of M and dM/ds, their Cauchy-Schwarz bounds, which do not
+// collapse where an integrand happens to vanish). That is the scale round-off errors are relative
+// to, and tests use it as the size of the largest term.
 #pragma once
 
 #include <random>
@@ -58,7 +59,7 @@ class ReferenceCrane {
   // integrand level: M_ij = rho A int J_i . J_j + ..., J_i = d r / d q_i at fixed x).
   struct MassDirectional {
     Eigen::MatrixXd m, dm;          // M, dM/ds
-    Eigen::MatrixXd m_abs, dm_abs;  // term-magnitude scales
+    Eigen::MatrixXd m_abs, dm_abs;  // Cauchy-Schwarz bounds of |M_ij|, |dM_ij/ds|
   };
   MassDirectional mass_matrix_directional(const Eigen::VectorXd& q, const Eigen::VectorXd& d) const;
   Eigen::MatrixXd mass_matrix(const Eigen::VectorXd& q) const;

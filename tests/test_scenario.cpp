@@ -74,8 +74,8 @@ std::vector<KeyCase> all_key_cases() {
                "2.0: expected an integer"});
   c.push_back({"[plant]", "modes", "3", [](const Scenario& s) { return s.plant.modes == 3; },
                "\"two\"", "\"two\": expected an integer"});
-  c.push_back({"[plant]", "modes", "0", [](const Scenario& s) { return s.plant.modes == 0; }, "65",
-               "65 is out of range"});
+  c.push_back({"[plant]", "modes", "0", [](const Scenario& s) { return s.plant.modes == 0; }, "9",
+               "9 is out of range"});
   c.push_back({"[plant]", "modes", "1", [](const Scenario& s) { return s.plant.modes == 1; }, "-1",
                "-1 is out of range"});
   c.push_back({"[plant]", "cable_damping", "[[1, 0.5], [0.5, 2]]",

@@ -43,7 +43,10 @@ struct CraneParams {
   void validate() const;
 };
 
-inline constexpr int kMaxModes = 64;
+// The sines of (2.1) on [0, 1] grow nearly linearly dependent with N (cond(Lambda_22) ~ 1.8e9 at
+// N = 8, 1.4e15 at N = 12), and M stops being numerically positive definite from N = 10
+// (tests/test_lagrangian.cpp). Eight modes already converge the axial frequencies to ~1e-11.
+inline constexpr int kMaxModes = 8;
 
 // A scalar plant field: scenario key, unit, valid range, and where it lives in CraneParams.
 struct ScalarField {
