@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <fmt/format.h>
@@ -12,11 +13,28 @@ namespace {
 
 using Eigen::VectorXd;
 
+// Inputs seen from inside one integration segment (t_start, t_end]: at the segment's end they take
+// their left limit, so the stages of the step that lands on a breakpoint never see the value that
+// only starts there.
+class SegmentClock {
+ public:
+  void set_end(double t_end) {
+    end_ = t_end;
+    left_of_end_ = std::nextafter(t_end, -std::numeric_limits<double>::infinity());
+  }
+  double input_time(double t) const { return t < end_ ? t : left_of_end_; }
+
+ private:
+  double end_ = std::numeric_limits<double>::infinity();
+  double left_of_end_ = std::numeric_limits<double>::infinity();
+};
+
 // The plant driven by open-loop inputs, with the two energy quadratures appended.
 class CraneOde final : public OdeSystem {
  public:
-  CraneOde(const CraneModel& model, const OpenLoopInput& input)
-      : model_(model), input_(input), ws_(model.make_workspace()), qdd_(model.dof()) {}
+  CraneOde(const CraneModel& model, const OpenLoopInput& input, const SegmentClock& clock)
+      : model_(model), input_(input), clock_(clock), ws_(model.make_workspace()),
+        qdd_(model.dof()) {}
 
   int dimension() const override { return model_.state_size() + 2; }
 
@@ -25,7 +43,8 @@ class CraneOde final : public OdeSystem {
     const int d = model_.dof();
     const auto q = x.head(d);
     const auto qd = x.segment(d, d);
-    const Eigen::Vector2d u(input_.f.evaluate(t), input_.tau.evaluate(t));
+    const double ti = clock_.input_time(t);
+    const Eigen::Vector2d u(input_.f.evaluate(ti), input_.tau.evaluate(ti));
     model_.forward_dynamics(q, qd, u, qdd_, ws_);
     xdot.head(d) = qd;
     xdot.segment(d, d) = qdd_;
@@ -36,6 +55,7 @@ class CraneOde final : public OdeSystem {
  private:
   const CraneModel& model_;
   const OpenLoopInput& input_;
+  const SegmentClock& clock_;
   CraneModel::Workspace ws_;
   VectorXd qdd_;
 };
@@ -64,9 +84,11 @@ struct Validity {
 // Evaluates everything a sample row and the validity monitor need, reusing one workspace.
 class Probe {
  public:
-  Probe(const CraneModel& model, const OpenLoopInput& input, const SimulationOptions& options)
+  Probe(const CraneModel& model, const OpenLoopInput& input, const SimulationOptions& options,
+        const SegmentClock& clock)
       : model_(model),
         input_(input),
+        clock_(clock),
         ws_(model.make_workspace()),
         qdd_(model.dof()),
         min_length_(options.min_hoist_length > 0.0 ? options.min_hoist_length
@@ -87,7 +109,8 @@ class Probe {
     if (!v.finite) return v;
     const auto q = x.head(d);
     const auto qd = x.segment(d, d);
-    u_ = Eigen::Vector2d(input_.f.evaluate(t), input_.tau.evaluate(t));
+    const double ti = clock_.input_time(t);
+    u_ = Eigen::Vector2d(input_.f.evaluate(ti), input_.tau.evaluate(ti));
     model_.forward_dynamics(q, qd, u_, qdd_, ws_);
     v.finite = qdd_.allFinite();
     v.hoist_length = model_.hoist_length(q);
@@ -120,6 +143,7 @@ class Probe {
  private:
   const CraneModel& model_;
   const OpenLoopInput& input_;
+  const SegmentClock& clock_;
   CraneModel::Workspace ws_;
   VectorXd qdd_;
   Eigen::Vector2d u_ = Eigen::Vector2d::Zero();
@@ -218,8 +242,9 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const
     for (SignalTerm& term : s->terms)
       if (term.kind == SignalTerm::Kind::kHolding) term.value = term.scale * holding;
 
-  CraneOde ode(model_, input);
-  Probe probe(model_, input, options_);
+  SegmentClock clock;
+  CraneOde ode(model_, input, clock);
+  Probe probe(model_, input, options_, clock);
   SimulationResult result;
   result.series = make_series_header(model_);
   const size_t expected_rows = static_cast<size_t>(t_end / options_.output_interval) + 2;
@@ -284,7 +309,11 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const
     return finish(status, reason, good, xs);
   };
 
-  for (double t_break : breaks) {
+  for (size_t segment = 0; segment < breaks.size(); ++segment) {
+    const double t_break = breaks[segment];
+    clock.set_end(t_break);
+    // Restart after a breakpoint only now, so the derivative at the restart sees the new input.
+    if (segment > 0) integrator->reinitialize(integrator->time(), integrator->state());
     while (integrator->time() < t_break) {
       const StepStatus st = integrator->step(t_break);
       if (st != StepStatus::kOk) {
@@ -325,7 +354,6 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const
       }
       t_checked = t;
     }
-    if (t_break < t_end) integrator->reinitialize(t_break, integrator->state());
   }
   result.stats = integrator->stats();
   x = integrator->state();

@@ -17,3 +17,21 @@ cranelab_add_test(test_output_writer test_output_writer.cpp)
 add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh
          $<TARGET_FILE:cranelab_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_test PROPERTIES TIMEOUT 300 ENVIRONMENT PYTHON=/usr/bin/python3)
+
+# Physical checks of every scenario (tests/check_scenarios.py): one test per scenarios/*.toml; a
+# scenario without a registered check fails. Re-globbed at build time, so a new scenario is tested.
+file(GLOB CRANELAB_SCENARIOS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/*.toml)
+foreach(scenario ${CRANELAB_SCENARIOS})
+  get_filename_component(stem ${scenario} NAME_WLE)
+  add_test(NAME scenario_${stem}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_scenarios.py
+                   --cli $<TARGET_FILE:cranelab_cli> --scenario ${scenario}
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/scenario_out/${stem})
+  set_tests_properties(scenario_${stem} PROPERTIES TIMEOUT 300 LABELS scenario)
+endforeach()
+cranelab_add_test(test_energy test_energy.cpp)
+cranelab_add_test(test_simulator test_simulator.cpp)
+cranelab_add_test(test_no_allocation test_no_allocation.cpp)
+cranelab_add_test(test_thesis_errata test_thesis_errata.cpp thesis_appendix_a.cpp)
+cranelab_add_test(test_lagrangian test_lagrangian.cpp reference_crane.cpp)
+cranelab_add_test(test_model_limits test_model_limits.cpp reference_crane.cpp)

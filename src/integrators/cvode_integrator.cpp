@@ -148,6 +148,7 @@ StepStatus CvodeIntegrator::step(double t_stop) {
   if (linear_solver_reset_pending_)
     add(carried_, linear_solver_counters());  // this CVode call zeroes them
   sunrealtype t_reached = t_;
+  nonfinite_in_step_ = false;
   last_flag_ = CVode(cvode_, t_stop, output_, &t_reached, CV_ONE_STEP);
   long steps = 0;
   CVodeGetNumSteps(cvode_, &steps);
@@ -158,7 +159,9 @@ StepStatus CvodeIntegrator::step(double t_stop) {
     rhs_exception_ = nullptr;
     std::rethrow_exception(exception);
   }
-  if (last_flag_ < 0) return status_from_flag(last_flag_);
+  // A step that failed after non-finite derivatives ends as kNonFinite (CVODE itself reports the
+  // retries that followed as an error-test or convergence failure).
+  if (last_flag_ < 0) return nonfinite_in_step_ ? StepStatus::kNonFinite : status_from_flag(last_flag_);
   if (!output_buffer_.allFinite()) return StepStatus::kNonFinite;
 
   x_ = output_buffer_;  // same size: a copy, no allocation
@@ -228,7 +231,9 @@ int CvodeIntegrator::rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_da
     self.rhs_exception_ = std::current_exception();
     return -1;  // unrecoverable: CVode returns at once and step() rethrows
   }
-  return xdot.allFinite() ? 0 : 1;  // recoverable: CVODE retries with a smaller step
+  if (xdot.allFinite()) return 0;
+  self.nonfinite_in_step_ = true;
+  return 1;  // recoverable: CVODE retries with a smaller step
 }
 
 void CvodeIntegrator::on_error(int /*error_code*/, const char* /*module*/, const char* function,

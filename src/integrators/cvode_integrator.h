@@ -93,6 +93,7 @@ class CvodeIntegrator final : public Integrator {
   char last_message_[256] = {};
   std::exception_ptr
       rhs_exception_;  // an exception from the system, carried across CVODE's C frames
+  bool nonfinite_in_step_ = false;  // a derivative evaluation of the current step was non-finite
 };
 
 }  // namespace cranelab
