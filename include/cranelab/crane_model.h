@@ -11,7 +11,7 @@
 //
 // Equations of motion (2.6):  M(q) qddot + D qdot + K(q) q = B u + f_non(q, qdot),
 //   f_non = -Mdot qdot + (dT/dq)^T - (dV/dq)^T + K q,   B = [I_2; 0].
-// The model is stateless: parameters only. Anything evaluated per call lives in a Workspace.
+// The model is stateless: parameters only; evaluations keep their temporaries on the stack.
 #pragma once
 
 #include <memory>
@@ -49,10 +49,11 @@ struct HangingEquilibrium {
 
 class CraneModel {
  public:
-  // Per-thread scratch. The evaluations keep their temporaries in fixed-size or bounded stack
-  // storage (src/dynamics_kernel.cpp), so this holds only what callers may want to reuse.
+  // Per-thread scratch passed to the evaluations. They now keep their temporaries in fixed-size or
+  // bounded stack storage (src/dynamics_kernel.cpp), so it carries no state; the parameter stays
+  // so that callers keep one per thread if an evaluation needs heap scratch again.
   struct Workspace {
-    Eigen::MatrixXd mass;  // M(q) of the last kinetic_energy() call
+    Eigen::MatrixXd mass;  // dof x dof, unused by the current kernels
   };
 
   // Validates the parameters (throws std::invalid_argument) and builds the basis.
