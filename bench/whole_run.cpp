@@ -184,30 +184,47 @@ std::string status_note(const SimulationResult& r) {
 std::string sci(double v) { return std::isfinite(v) ? fmt::format("{:.2e}", v) : "–"; }
 
 // Largest h = T/n whose max payload error is <= target (RK4 error ~ h^4: doubling, then bisection).
-long calibrate_rk4_steps(const Harness& h, SimulationOptions opt, const TimeSeries& ref,
-                         double target, int* trials) {
+// When halving h stops paying (the error falls by less than 2x: round-off or the dense output's
+// floor), the target is out of reach and the step of the smallest error found is returned instead.
+struct Rk4Calibration {
+  long steps = 0;
+  bool met = false;
+  double error = kNaN;  // max payload error at that step [m]
+  int trials = 0;
+};
+
+Rk4Calibration calibrate_rk4_steps(const Harness& h, SimulationOptions opt, const TimeSeries& ref,
+                                   double target) {
   const double t_end = opt.duration;
   opt.integrator = IntegratorKind::kRk4;
-  auto passes = [&](long n) {
+  Rk4Calibration c;
+  auto error_at = [&](long n) {
     opt.integrator_options.fixed_step = t_end / static_cast<double>(n);
     const SimulationResult r = h.run_once(opt);
-    ++*trials;
-    if (r.status != SimulationStatus::kFinished) return false;
-    const double e = compare(r.series, ref).max_error;
-    return std::isfinite(e) && e <= target;
+    ++c.trials;
+    const double e = r.status == SimulationStatus::kFinished ? compare(r.series, ref).max_error : kNaN;
+    return std::isfinite(e) ? e : std::numeric_limits<double>::infinity();
   };
+  auto passes = [&](long n) { return error_at(n) <= target; };
   long lo = 0, hi = std::max<long>(1, std::lround(std::ceil(t_end / 0.05)));
-  if (passes(hi)) {
+  double e_hi = error_at(hi);
+  if (e_hi <= target) {
     while (hi > 1 && passes(hi / 2)) hi /= 2;
     lo = hi / 2;
   } else {
-    lo = hi;
-    hi *= 2;
-    while (!passes(hi)) {
+    double e_prev = e_hi;
+    for (;;) {
       lo = hi;
       hi *= 2;
-      if (t_end / static_cast<double>(hi) < 1e-7)
-        throw std::runtime_error("rk4 calibration: no step >= 1e-7 s meets the target error");
+      e_hi = error_at(hi);
+      if (e_hi <= target) break;
+      // Once stable (finite errors), each halving of h must at least halve the error.
+      if (std::isfinite(e_prev) && e_hi > 0.5 * e_prev) {
+        c.steps = e_hi < e_prev ? hi : lo;
+        c.error = std::min(e_hi, e_prev);
+        return c;
+      }
+      e_prev = e_hi;
     }
   }
   // lo fails (or is 0), hi passes; bisect to within 1 %.
@@ -215,7 +232,10 @@ long calibrate_rk4_steps(const Harness& h, SimulationOptions opt, const TimeSeri
     const long mid = lo + (hi - lo) / 2;
     if (passes(mid)) hi = mid; else lo = mid;
   }
-  return hi;
+  c.steps = hi;
+  c.met = true;
+  c.error = error_at(hi);
+  return c;
 }
 
 struct CsvSink {
@@ -305,21 +325,28 @@ void bench_scenario(const std::string& path, int repeats, double rk4_step, doubl
     rk4.integrator_options.fixed_step = rk4_step;
     rk4_note = fmt::format("rk4: fixed step {:g} s as given (--rk4-step).", rk4_step);
   } else {
-    int trials = 0;
-    const long steps = calibrate_rk4_steps(h, base, ref.series, dopri_error, &trials);
-    rk4.integrator_options.fixed_step = t_end / static_cast<double>(steps);
-    rk4_note = fmt::format(
-        "rk4: h = T/{} = {:.4g} s, the largest step (to 1 %) whose max payload error is <= that "
-        "of dopri5 at {} ({} calibration runs).",
-        steps, rk4.integrator_options.fixed_step, tol, trials);
+    const Rk4Calibration c = calibrate_rk4_steps(h, base, ref.series, dopri_error);
+    rk4.integrator_options.fixed_step = t_end / static_cast<double>(c.steps);
+    rk4_note = c.met ? fmt::format(
+                           "rk4: h = T/{} = {:.4g} s, the largest step (to 1 %) whose max payload "
+                           "error is <= that of dopri5 at {} ({} calibration runs).",
+                           c.steps, rk4.integrator_options.fixed_step, tol, c.trials)
+                     : fmt::format(
+                           "rk4: h = T/{} = {:.4g} s, the step of least error found ({:.2e} m): no "
+                           "step reaches dopri5's {:.2e} m, the error stopped falling as h^4 ({} "
+                           "calibration runs).",
+                           c.steps, rk4.integrator_options.fixed_step, c.error, dopri_error,
+                           c.trials);
   }
   add("rk4", fmt::format("h = {:.4g} s", rk4.integrator_options.fixed_step), rk4);
 
-  // With cable modes, also RK4 just inside its stability limit for the stiffest mode.
+  // When the stiffest axial mode holds RK4 below one output interval, also RK4 just inside that
+  // stability limit: the cheapest RK4 run there is, whatever its error.
   VectorXd omega;
-  if (n > 0) {
-    omega = axial_frequencies(model, model.hoist_length(h.q0()));
-    const double h_max = kRk4StabilityFraction * kRk4ImagLimit / omega.maxCoeff();
+  if (n > 0) omega = axial_frequencies(model, model.hoist_length(h.q0()));
+  const double h_max =
+      n > 0 ? kRk4StabilityFraction * kRk4ImagLimit / omega.maxCoeff() : std::numeric_limits<double>::infinity();
+  if (h_max < dt_out) {
     SimulationOptions rk4s = base;
     rk4s.integrator = IntegratorKind::kRk4;
     rk4s.integrator_options.fixed_step = t_end / std::ceil(t_end / h_max);
