@@ -29,7 +29,12 @@ add_library(cranelab
   src/simulator.cpp
   src/scenario.cpp
   src/output_writer.cpp
+  src/trajectory.cpp
 )
+# Controllers and analyses: one source per law or command, picked up as they are added.
+file(GLOB CRANELAB_LAW_SOURCES CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/controllers/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/analysis/*.cpp)
+target_sources(cranelab PRIVATE ${CRANELAB_LAW_SOURCES})
 add_library(cranelab::cranelab ALIAS cranelab)
 target_include_directories(cranelab PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -46,7 +51,8 @@ if(CRANELAB_EIGEN_NAN_INIT)
 endif()
 configure_file(include/cranelab/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cranelab/version.h @ONLY)
 
-add_executable(cranelab_cli app/main.cpp app/model_command.cpp)
+file(GLOB CRANELAB_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
+add_executable(cranelab_cli ${CRANELAB_CLI_SOURCES})
 set_target_properties(cranelab_cli PROPERTIES OUTPUT_NAME cranelab)
 target_link_libraries(cranelab_cli PRIVATE cranelab CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus)
 target_compile_options(cranelab_cli PRIVATE -Wall -Wextra -Wpedantic)

@@ -11,6 +11,7 @@ endfunction()
 
 cranelab_add_test(test_integrators test_integrators.cpp)
 cranelab_add_test(test_rigid_reduction test_rigid_reduction.cpp)
+cranelab_add_test(test_trajectory test_trajectory.cpp)
 cranelab_add_test(test_scenario test_scenario.cpp)
 cranelab_add_test(test_output_writer test_output_writer.cpp)
 
@@ -35,3 +36,11 @@ cranelab_add_test(test_no_allocation test_no_allocation.cpp)
 cranelab_add_test(test_thesis_errata test_thesis_errata.cpp thesis_appendix_a.cpp)
 cranelab_add_test(test_lagrangian test_lagrangian.cpp reference_crane.cpp)
 cranelab_add_test(test_model_limits test_model_limits.cpp reference_crane.cpp)
+
+# Controller and analysis suites: every tests/{controllers,analysis}/test_*.cpp is one executable.
+file(GLOB CRANELAB_LAW_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/controllers/test_*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/analysis/test_*.cpp)
+foreach(test_source ${CRANELAB_LAW_TESTS})
+  get_filename_component(test_name ${test_source} NAME_WE)
+  cranelab_add_test(${test_name} ${test_source})
+endforeach()
