@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <random>
 
 #include <fmt/format.h>
 
@@ -29,14 +30,72 @@ class SegmentClock {
   double left_of_end_ = std::numeric_limits<double>::infinity();
 };
 
-// The plant driven by open-loop inputs, with the two energy quadratures appended.
+// Where the plant's input comes from: open-loop signals, a controller evaluated at the state
+// (continuous mode), or the value held since the last sample (sampled mode).
+class InputSource {
+ public:
+  enum class Kind { kOpenLoop, kContinuous, kHeld };
+
+  InputSource(const OpenLoopInput* open, const Controller* controller, ControlMode mode,
+              const ActuatorLimits& limits, int dof)
+      : kind_(controller == nullptr             ? Kind::kOpenLoop
+              : mode == ControlMode::kContinuous ? Kind::kContinuous
+                                                 : Kind::kHeld),
+        open_(open), controller_(controller), limits_(limits), dof_(dof),
+        nz_(controller == nullptr ? 0 : controller->state_size()) {}
+
+  Kind kind() const { return kind_; }
+  int controller_states() const { return nz_; }
+  // Offset of z in the integrated state (continuous mode): after [q, qdot, W_in, W_diss].
+  int z_offset() const { return 2 * dof_ + 2; }
+
+  Eigen::Vector2d limit(const Eigen::Vector2d& u) const {
+    return {std::clamp(u(0), -limits_.max_force, limits_.max_force),
+            std::clamp(u(1), -limits_.max_torque, limits_.max_torque)};
+  }
+
+  // The applied input at input time ti for integrated state x. In continuous mode the controller
+  // also writes zdot and its output (passivity fields, diagnostics) into `out`.
+  Eigen::Vector2d evaluate(double ti, const Eigen::Ref<const VectorXd>& x, Eigen::Ref<VectorXd> zdot,
+                           ControlOutput& out) const {
+    switch (kind_) {
+      case Kind::kOpenLoop:
+        return {open_->f.evaluate(ti), open_->tau.evaluate(ti)};
+      case Kind::kHeld:
+        return held_;
+      case Kind::kContinuous:
+        controller_->evaluate(ti, x.head(dof_), x.segment(dof_, dof_), x.segment(z_offset(), nz_),
+                              zdot, out);
+        return limit(out.u);
+    }
+    return Eigen::Vector2d::Zero();
+  }
+
+  void hold(const Eigen::Vector2d& u) { held_ = u; }
+
+ private:
+  Kind kind_;
+  const OpenLoopInput* open_;
+  const Controller* controller_;
+  ActuatorLimits limits_;
+  int dof_;
+  int nz_;
+  Eigen::Vector2d held_ = Eigen::Vector2d::Zero();
+};
+
+// The plant and its inputs, with the energy quadratures appended; in continuous closed loop also
+// the controller state z and the quadratures of the supply rate y'w and of f^2 and tau^2:
+//   [q, qdot, W_in, W_diss, z, int y'w, int f^2, int tau^2].
 class CraneOde final : public OdeSystem {
  public:
-  CraneOde(const CraneModel& model, const OpenLoopInput& input, const SegmentClock& clock)
-      : model_(model), input_(input), clock_(clock), ws_(model.make_workspace()),
-        qdd_(model.dof()) {}
+  CraneOde(const CraneModel& model, const InputSource& source, const SegmentClock& clock)
+      : model_(model), source_(source), clock_(clock), ws_(model.make_workspace()),
+        qdd_(model.dof()), zdot_scratch_(source.controller_states()) {}
 
-  int dimension() const override { return model_.state_size() + 2; }
+  int dimension() const override {
+    return model_.state_size() + 2 +
+           (source_.kind() == InputSource::Kind::kContinuous ? source_.controller_states() + 3 : 0);
+  }
 
   void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
                    Eigen::Ref<VectorXd> xdot) override {
@@ -44,20 +103,87 @@ class CraneOde final : public OdeSystem {
     const auto q = x.head(d);
     const auto qd = x.segment(d, d);
     const double ti = clock_.input_time(t);
-    const Eigen::Vector2d u(input_.f.evaluate(ti), input_.tau.evaluate(ti));
+    const bool continuous = source_.kind() == InputSource::Kind::kContinuous;
+    const int nz = source_.controller_states();
+    const Eigen::Vector2d u =
+        continuous ? source_.evaluate(ti, x, xdot.segment(2 * d + 2, nz), out_)
+                   : source_.evaluate(ti, x, zdot_scratch_, out_);
     model_.forward_dynamics(q, qd, u, qdd_, ws_);
     xdot.head(d) = qd;
     xdot.segment(d, d) = qdd_;
     xdot(2 * d) = model_.input_power(qd, u);
     xdot(2 * d + 1) = model_.dissipation_power(qd);
+    if (continuous) {
+      const int k = 2 * d + 2 + nz;
+      xdot(k) = out_.passive_output.dot(out_.passive_input);
+      xdot(k + 1) = u(0) * u(0);
+      xdot(k + 2) = u(1) * u(1);
+    }
   }
 
  private:
   const CraneModel& model_;
-  const OpenLoopInput& input_;
+  const InputSource& source_;
   const SegmentClock& clock_;
   CraneModel::Workspace ws_;
   VectorXd qdd_;
+  VectorXd zdot_scratch_;
+  ControlOutput out_;
+};
+
+// Rig-like measurement of x_a, phi, theta at the sample times (SensingOptions): quantisation,
+// noise, first-order low-pass on positions and s w / (s + w) on rates, both by Tustin at the
+// sample period. Axial coordinates pass through ideal.
+class Sensor {
+ public:
+  Sensor(const SensingOptions& options, double period, int dof)
+      : options_(options), period_(period), q_(dof), qd_(dof), rng_(options.seed) {}
+
+  const VectorXd& q() const { return q_; }
+  const VectorXd& qdot() const { return qd_; }
+
+  void measure(const Eigen::Ref<const VectorXd>& q, const Eigen::Ref<const VectorXd>& qd) {
+    q_ = q;
+    qd_ = qd;
+    if (options_.kind == SensingOptions::Kind::kIdeal) return;
+    const double two_over_h = 2.0 / period_;
+    for (int i = 0; i < 3; ++i) {
+      double raw = q(i);
+      if (options_.noise_std(i) > 0.0) raw += options_.noise_std(i) * normal_(rng_);
+      if (options_.resolution(i) > 0.0)
+        raw = options_.resolution(i) * std::round(raw / options_.resolution(i));
+      if (!started_) {
+        // Filters start at rest on the first reading (the rig is switched on at rest).
+        raw_prev_(i) = raw;
+        pos_(i) = raw;
+        rate_(i) = qd(i);
+      } else {
+        const double wp = 2.0 * std::numbers::pi * options_.position_cutoff_hz;
+        if (wp > 0.0) {
+          pos_(i) = ((two_over_h - wp) * pos_(i) + wp * (raw + raw_prev_(i))) / (two_over_h + wp);
+        } else {
+          pos_(i) = raw;
+        }
+        const double wr = 2.0 * std::numbers::pi * options_.rate_cutoff_hz;
+        rate_(i) = ((two_over_h - wr) * rate_(i) + wr * two_over_h * (raw - raw_prev_(i))) /
+                   (two_over_h + wr);
+        raw_prev_(i) = raw;
+      }
+      q_(i) = pos_(i);
+      qd_(i) = rate_(i);
+    }
+    started_ = true;
+  }
+
+ private:
+  SensingOptions options_;
+  double period_;
+  VectorXd q_, qd_;
+  Eigen::Vector3d raw_prev_ = Eigen::Vector3d::Zero(), pos_ = Eigen::Vector3d::Zero(),
+                  rate_ = Eigen::Vector3d::Zero();
+  bool started_ = false;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
 };
 
 // What the validity monitor sees at one instant. Each margin is >= 0 while the model is valid.
@@ -81,16 +207,32 @@ struct Validity {
   static constexpr double kDrumTolerance = 1e-12;
 };
 
+// Sampled closed loop: what the loop holds between samples, for the rows and the metrics.
+struct SampledTally {
+  VectorXd z;                  // controller state since the last sample
+  ControlOutput out;           // the law's output at the last sample
+  double t_sample = 0.0;       // time of the last sample
+  double supply = 0.0;         // int y'w dt up to t_sample
+  double effort_f = 0.0;       // int f^2 dt up to t_sample
+  double effort_tau = 0.0;     // int tau^2 dt up to t_sample
+  Eigen::Vector2d u = Eigen::Vector2d::Zero();  // applied (held) input
+};
+
 // Evaluates everything a sample row and the validity monitor need, reusing one workspace.
 class Probe {
  public:
-  Probe(const CraneModel& model, const OpenLoopInput& input, const SimulationOptions& options,
-        const SegmentClock& clock)
+  Probe(const CraneModel& model, const InputSource& source, const SimulationOptions& options,
+        const SegmentClock& clock, const ClosedLoopOptions* loop, const SampledTally* tally,
+        int diagnostics)
       : model_(model),
-        input_(input),
+        source_(source),
         clock_(clock),
+        loop_(loop),
+        tally_(tally),
+        diagnostics_(diagnostics),
         ws_(model.make_workspace()),
         qdd_(model.dof()),
+        zdot_(source.controller_states()),
         min_length_(options.min_hoist_length > 0.0 ? options.min_hoist_length
                                                    : 0.01 * model.params().nominal_length),
         slack_(options.slack_tension),
@@ -110,9 +252,9 @@ class Probe {
     const auto q = x.head(d);
     const auto qd = x.segment(d, d);
     const double ti = clock_.input_time(t);
-    u_ = Eigen::Vector2d(input_.f.evaluate(ti), input_.tau.evaluate(ti));
+    u_ = source_.evaluate(ti, x, zdot_, out_);
     model_.forward_dynamics(q, qd, u_, qdd_, ws_);
-    v.finite = qdd_.allFinite();
+    v.finite = qdd_.allFinite() && u_.allFinite();
     v.hoist_length = model_.hoist_length(q);
     v.phi = q(coord::kPhi);
     v.theta = q(coord::kTheta);
@@ -138,21 +280,55 @@ class Probe {
     const double kinetic = model_.kinetic_energy(q, qd, ws_);
     const double potential = model_.potential_energy(q);
     out.insert(out.end(), {kinetic, potential, kinetic + potential, x(2 * d), x(2 * d + 1)});
+    if (loop_ == nullptr) return;
+    if (loop_->reference) {
+      const TrajectoryPoint r = loop_->reference->evaluate(t);
+      out.insert(out.end(), {r.pos(0), r.pos(1), r.vel(0), r.vel(1)});
+    }
+    const int nz = source_.controller_states();
+    if (source_.kind() == InputSource::Kind::kContinuous) {
+      const int k = 2 * d + 2;
+      for (int i = 0; i < nz; ++i) out.push_back(x(k + i));
+      for (int i = 0; i < diagnostics_; ++i) out.push_back(at(out_.diagnostics, i));
+      out.insert(out.end(), {out_.passive_output(0), out_.passive_output(1), out_.passive_input(0),
+                             out_.passive_input(1), x(k + nz), out_.storage, x(k + nz + 1),
+                             x(k + nz + 2)});
+    } else {
+      const SampledTally& s = *tally_;
+      const double dt = t - s.t_sample;  // the held input's contribution since the last sample
+      for (int i = 0; i < nz; ++i) out.push_back(s.z(i));
+      for (int i = 0; i < diagnostics_; ++i) out.push_back(at(s.out.diagnostics, i));
+      out.insert(out.end(),
+                 {s.out.passive_output(0), s.out.passive_output(1), s.out.passive_input(0),
+                  s.out.passive_input(1),
+                  s.supply + dt * s.out.passive_output.dot(s.out.passive_input), s.out.storage,
+                  s.effort_f + dt * s.u(0) * s.u(0), s.effort_tau + dt * s.u(1) * s.u(1)});
+    }
   }
 
  private:
+  static double at(const DiagnosticVector& v, int i) {
+    return i < v.size() ? v(i) : std::numeric_limits<double>::quiet_NaN();
+  }
+
   const CraneModel& model_;
-  const OpenLoopInput& input_;
+  const InputSource& source_;
   const SegmentClock& clock_;
+  const ClosedLoopOptions* loop_;
+  const SampledTally* tally_;
+  int diagnostics_;
   CraneModel::Workspace ws_;
   VectorXd qdd_;
+  VectorXd zdot_;
+  ControlOutput out_;
   Eigen::Vector2d u_ = Eigen::Vector2d::Zero();
   double min_length_;
   double slack_;
   double slack_roundoff_;
 };
 
-TimeSeries make_series_header(const CraneModel& model) {
+TimeSeries make_series_header(const CraneModel& model, const Controller* controller,
+                              const ClosedLoopOptions* loop) {
   TimeSeries ts;
   auto add = [&](std::string name, std::string unit) {
     ts.names.push_back(std::move(name));
@@ -181,6 +357,23 @@ TimeSeries make_series_header(const CraneModel& model) {
   add("energy", "J");
   add("work_in", "J");
   add("dissipated", "J");
+  if (controller == nullptr) return ts;
+  if (loop->reference) {
+    add("rho_d_x", "m");
+    add("rho_d_y", "m");
+    add("rhodot_d_x", "m/s");
+    add("rhodot_d_y", "m/s");
+  }
+  for (const ChannelName& c : controller->state_names()) add(c.name, c.unit);
+  for (const ChannelName& c : controller->diagnostic_names()) add(c.name, c.unit);
+  add("passive_output_1", "");
+  add("passive_output_2", "");
+  add("passive_input_1", "");
+  add("passive_input_2", "");
+  add("supply", "J");
+  add("storage", "J");
+  add("effort_f", "N^2 s");
+  add("effort_tau", "N^2 m^2 s");
   return ts;
 }
 
@@ -208,6 +401,88 @@ std::pair<SimulationStatus, std::string> describe(const Validity& v, double t, d
                       t, v.tension.winch, v.tension.payload, slack)};
 }
 
+// Tracking, sway, effort and passivity figures of a closed-loop run, from its rows (time-weighted
+// by the trapezoidal rule, so a final short row counts for its length only).
+std::vector<std::pair<std::string, double>> compute_metrics(const TimeSeries& ts,
+                                                            const Controller& controller,
+                                                            const ClosedLoopOptions& loop) {
+  std::vector<std::pair<std::string, double>> m;
+  const int rows = ts.rows();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const int ct = ts.column("t"), cth = ts.column("theta"), cf = ts.column("f"),
+            ctau = ts.column("tau");
+  auto col = [&](int c) {
+    std::vector<double> v(static_cast<size_t>(rows));
+    for (int r = 0; r < rows; ++r) v[static_cast<size_t>(r)] = ts.at(r, c);
+    return v;
+  };
+  const std::vector<double> t = col(ct);
+  const double span = rows > 1 ? t.back() - t.front() : 0.0;
+  auto rms = [&](const std::vector<double>& e) {
+    if (span <= 0.0) return std::abs(e.empty() ? nan : e.front());
+    double acc = 0.0;
+    for (int r = 1; r < rows; ++r) {
+      const size_t i = static_cast<size_t>(r);
+      acc += 0.5 * (t[i] - t[i - 1]) * (e[i] * e[i] + e[i - 1] * e[i - 1]);
+    }
+    return std::sqrt(acc / span);
+  };
+  auto max_abs = [](const std::vector<double>& e) {
+    double v = 0.0;
+    for (double x : e) v = std::max(v, std::abs(x));
+    return v;
+  };
+  if (loop.reference && rows > 0) {
+    const char* axis[] = {"x", "y"};
+    for (int k = 0; k < 2; ++k) {
+      std::vector<double> ep = col(ts.column(fmt::format("payload_{}", axis[k]))),
+                          ev = col(ts.column(fmt::format("payload_v{}", axis[k])));
+      const std::vector<double> rp = col(ts.column(fmt::format("rho_d_{}", axis[k]))),
+                                rv = col(ts.column(fmt::format("rhodot_d_{}", axis[k])));
+      for (int r = 0; r < rows; ++r) {
+        ep[static_cast<size_t>(r)] -= rp[static_cast<size_t>(r)];
+        ev[static_cast<size_t>(r)] -= rv[static_cast<size_t>(r)];
+      }
+      m.emplace_back(fmt::format("rms_position_error_{}", axis[k]), rms(ep));
+      m.emplace_back(fmt::format("max_position_error_{}", axis[k]), max_abs(ep));
+      m.emplace_back(fmt::format("final_position_error_{}", axis[k]), ep.back());
+      m.emplace_back(fmt::format("rms_velocity_error_{}", axis[k]), rms(ev));
+      m.emplace_back(fmt::format("max_velocity_error_{}", axis[k]), max_abs(ev));
+      m.emplace_back(fmt::format("final_velocity_error_{}", axis[k]), ev.back());
+    }
+  }
+  const std::vector<double> theta = col(cth);
+  m.emplace_back("max_abs_theta", max_abs(theta));
+  double residual = nan;
+  if (loop.reference) {
+    // The end of the last segment that moves the payload; the sway left after it.
+    double t_still = loop.reference->start_time();
+    for (const TrajectorySegment& seg : loop.reference->segments())
+      if (seg.rho_f != seg.rho_i) t_still = seg.t_end;
+    for (int r = 0; r < rows; ++r)
+      if (t[static_cast<size_t>(r)] >= t_still)
+        residual = std::max(std::isnan(residual) ? 0.0 : residual, std::abs(theta[static_cast<size_t>(r)]));
+    m.emplace_back("residual_sway_after", t_still);
+  }
+  m.emplace_back("residual_sway", residual);
+  m.emplace_back("peak_abs_f", max_abs(col(cf)));
+  m.emplace_back("peak_abs_tau", max_abs(col(ctau)));
+  m.emplace_back("effort_f", rows > 0 ? ts.at(rows - 1, ts.column("effort_f")) : nan);
+  m.emplace_back("effort_tau", rows > 0 ? ts.at(rows - 1, ts.column("effort_tau")) : nan);
+  if (controller.has_passivity_theorem() && rows > 0) {
+    const double supply = ts.at(rows - 1, ts.column("supply"));
+    const double v0 = ts.at(0, ts.column("storage")), v1 = ts.at(rows - 1, ts.column("storage"));
+    m.emplace_back("supply", supply);
+    m.emplace_back("storage_initial", v0);
+    m.emplace_back("storage_final", v1);
+    // The theorems' passivity inequality int y'w >= -V(0): this margin must be >= 0.
+    m.emplace_back("passivity_margin", supply + v0);
+    // The dissipation inequality V(T) - V(0) <= int y'w: this must be >= 0 as well.
+    m.emplace_back("dissipation_margin", supply - (v1 - v0));
+  }
+  return m;
+}
+
 }  // namespace
 
 std::string_view to_string(SimulationStatus status) {
@@ -231,10 +506,28 @@ int TimeSeries::column(std::string_view name) const {
 Simulator::Simulator(const CraneModel& model, OpenLoopInput input, SimulationOptions options)
     : model_(model), input_(std::move(input)), options_(std::move(options)) {}
 
+Simulator::Simulator(const CraneModel& model, const Controller& controller, ClosedLoopOptions loop,
+                     SimulationOptions options)
+    : model_(model), controller_(&controller), loop_(std::move(loop)), options_(std::move(options)) {
+  controller.check_plant(model.dof());
+  if (loop_.mode == ControlMode::kSampled && !(loop_.sample_period > 0.0))
+    throw std::invalid_argument(fmt::format(
+        "sample_period = {} s: the sampled controller needs a period > 0", loop_.sample_period));
+  if (loop_.mode == ControlMode::kContinuous && loop_.sensing.kind == SensingOptions::Kind::kRig)
+    throw std::invalid_argument(
+        "rig-like sensing is sampled by nature: use the sampled controller mode with it");
+  if (controller.state_size() > kMaxControllerStates)
+    throw std::invalid_argument("controller has more states than kMaxControllerStates");
+}
+
 SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const {
   const auto wall_start = std::chrono::steady_clock::now();
   const int d = model_.dof();
   const double t_end = options_.duration;
+  const bool closed = controller_ != nullptr;
+  const bool sampled = closed && loop_.mode == ControlMode::kSampled;
+  const int nz = closed ? controller_->state_size() : 0;
+  const int n_diag = closed ? static_cast<int>(controller_->diagnostic_names().size()) : 0;
 
   OpenLoopInput input = input_;
   const double holding = model_.hanging_equilibrium(q0(coord::kPhi)).holding_torque;
@@ -243,15 +536,39 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const
       if (term.kind == SignalTerm::Kind::kHolding) term.value = term.scale * holding;
 
   SegmentClock clock;
-  CraneOde ode(model_, input, clock);
-  Probe probe(model_, input, options_, clock);
+  InputSource source(&input, controller_, loop_.mode, loop_.limits, d);
+  CraneOde ode(model_, source, clock);
+  SampledTally tally;
+  Probe probe(model_, source, options_, clock, closed ? &loop_ : nullptr, &tally, n_diag);
+  Sensor sensor(loop_.sensing, loop_.sample_period, d);
   SimulationResult result;
-  result.series = make_series_header(model_);
+  result.series = make_series_header(model_, controller_, closed ? &loop_ : nullptr);
   const size_t expected_rows = static_cast<size_t>(t_end / options_.output_interval) + 2;
   result.series.data.reserve(expected_rows * result.series.columns());
 
-  VectorXd x0(ode.dimension());
-  x0 << q0, qdot0, 0.0, 0.0;
+  VectorXd x0 = VectorXd::Zero(ode.dimension());
+  x0.head(2 * d) << q0, qdot0;
+  VectorXd zdot = VectorXd::Zero(nz);
+  // The law's first sample: in sampled mode it is taken now, before the first row.
+  auto control_sample = [&](double t, const VectorXd& x) {
+    sensor.measure(x.head(d), x.segment(d, d));
+    controller_->evaluate(t, sensor.q(), sensor.qdot(), tally.z, zdot, tally.out);
+    tally.u = source.limit(tally.out.u);
+    tally.t_sample = t;
+    source.hold(tally.u);
+  };
+  if (closed) {
+    VectorXd z0 = VectorXd::Zero(nz);
+    if (sampled) {
+      sensor.measure(q0, qdot0);
+      controller_->initialize(0.0, sensor.q(), sensor.qdot(), z0);
+      tally.z = z0;
+      control_sample(0.0, x0);
+    } else {
+      controller_->initialize(0.0, q0, qdot0, z0);
+      x0.segment(source.z_offset(), nz) = z0;
+    }
+  }
   VectorXd x = x0;
 
   auto finish = [&](SimulationStatus status, std::string reason, double t, const VectorXd& xs) {
@@ -261,6 +578,7 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const
     result.final_state = xs.head(2 * d);
     result.wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    if (closed) result.metrics = compute_metrics(result.series, *controller_, loop_);
     return result;
   };
 
@@ -272,8 +590,16 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const
   probe.record(0.0, x0, v, result.series);
 
   std::vector<double> breaks;
-  input.f.append_breakpoints(breaks);
-  input.tau.append_breakpoints(breaks);
+  if (!closed) {
+    input.f.append_breakpoints(breaks);
+    input.tau.append_breakpoints(breaks);
+  } else if (!sampled) {
+    controller_->append_breakpoints(breaks);
+  } else {
+    // Every sample instant; the input is constant in between.
+    const double h = loop_.sample_period;
+    for (long k = 1; static_cast<double>(k) * h < t_end; ++k) breaks.push_back(static_cast<double>(k) * h);
+  }
   std::erase_if(breaks, [&](double b) { return !(b > 0.0 && b < t_end); });
   std::sort(breaks.begin(), breaks.end());
   breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
@@ -312,8 +638,21 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const
   for (size_t segment = 0; segment < breaks.size(); ++segment) {
     const double t_break = breaks[segment];
     clock.set_end(t_break);
-    // Restart after a breakpoint only now, so the derivative at the restart sees the new input.
-    if (segment > 0) integrator->reinitialize(integrator->time(), integrator->state());
+    if (segment > 0) {
+      if (sampled) {
+        // End of a sample period: advance the controller state and the tallies over it, then
+        // take the next sample. The plant state at the sample instant is the integrator's.
+        const double t_now = integrator->time();
+        const double h = t_now - tally.t_sample;
+        tally.supply += h * tally.out.passive_output.dot(tally.out.passive_input);
+        tally.effort_f += h * tally.u(0) * tally.u(0);
+        tally.effort_tau += h * tally.u(1) * tally.u(1);
+        tally.z += h * zdot;
+        control_sample(t_now, integrator->state());
+      }
+      // Restart after a breakpoint only now, so the derivative at the restart sees the new input.
+      integrator->reinitialize(integrator->time(), integrator->state());
+    }
     while (integrator->time() < t_break) {
       const StepStatus st = integrator->step(t_break);
       if (st != StepStatus::kOk) {

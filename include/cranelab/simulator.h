@@ -6,15 +6,20 @@
 // E(t) - E(0) = W_in - W_diss is checked to integration accuracy.
 #pragma once
 
+#include <limits>
+#include <optional>
 #include <string>
+#include <utility>
 #include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "cranelab/controller.h"
 #include "cranelab/crane_model.h"
 #include "cranelab/input_signal.h"
 #include "cranelab/integrator.h"
+#include "cranelab/trajectory.h"
 
 namespace cranelab {
 
@@ -43,6 +48,42 @@ struct OpenLoopInput {
   Signal tau;  // winch torque [N m]
 };
 
+// How a controller is connected to the plant (docs/controllers.md, "Running a controller").
+enum class ControlMode {
+  kContinuous,  // controller state integrated with the plant, input evaluated at every stage
+  kSampled,     // measured every sample_period, input held (zero-order hold), z advanced by Euler
+};
+
+// Between plant and controller. kIdeal passes the plant state. kRig (sampled mode only) models
+// the encoders and filters of a rig on x_a, phi, theta: quantisation to the encoder resolution,
+// additive Gaussian noise, a first-order low-pass on the positions and a low-pass derivative
+// filter s w / (s + w) for the rates, all discretised at the sample period (Tustin); the axial
+// coordinates, which no encoder measures, pass through ideal.
+struct SensingOptions {
+  enum class Kind { kIdeal, kRig };
+  Kind kind = Kind::kIdeal;
+  Eigen::Vector3d resolution = Eigen::Vector3d::Zero();   // encoder step of x_a [m], phi, theta [rad]; 0 = none
+  Eigen::Vector3d noise_std = Eigen::Vector3d::Zero();    // Gaussian noise on the raw reading
+  double position_cutoff_hz = 0.0;   // low-pass on positions; 0 = unfiltered
+  double rate_cutoff_hz = 50.0;      // derivative filter bandwidth, > 0 (kRig)
+  unsigned seed = 1;                 // noise seed
+};
+
+struct ActuatorLimits {
+  double max_force = std::numeric_limits<double>::infinity();   // |f| <= [N]
+  double max_torque = std::numeric_limits<double>::infinity();  // |tau| <= [N m]
+};
+
+struct ClosedLoopOptions {
+  ControlMode mode = ControlMode::kContinuous;
+  double sample_period = 1e-3;  // [s], > 0 (kSampled)
+  SensingOptions sensing;
+  ActuatorLimits limits;
+  // The payload trajectory the controller tracks, for the desired-trajectory columns and the
+  // tracking metrics (the controller holds its own copy).
+  std::optional<QuinticTrajectory> reference;
+};
+
 // The sampled time series: one row per sample, columns as named by column_names()/column_units().
 struct TimeSeries {
   std::vector<std::string> names, units;
@@ -61,11 +102,18 @@ struct SimulationResult {
   IntegratorStats stats;
   double wall_time_s = 0.0;
   TimeSeries series;
+  // Closed loop: tracking, sway, effort and passivity metrics (docs/controllers.md), in order.
+  std::vector<std::pair<std::string, double>> metrics;
 };
 
 class Simulator {
  public:
   Simulator(const CraneModel& model, OpenLoopInput input, SimulationOptions options);
+  // Closed loop: the controller (kept by reference, must outlive the simulator) drives the plant.
+  // The time series gains the desired trajectory, the controller's states and diagnostics, and the
+  // passivity bookkeeping (supply integral, storage); see docs/controllers.md.
+  Simulator(const CraneModel& model, const Controller& controller, ClosedLoopOptions loop,
+            SimulationOptions options);
 
   // Runs from (q0, qdot0) at t = 0. A kHolding input term is resolved to the holding torque of the
   // hanging equilibrium at phi0 = q0(1).
@@ -77,6 +125,8 @@ class Simulator {
  private:
   const CraneModel& model_;
   OpenLoopInput input_;
+  const Controller* controller_ = nullptr;
+  ClosedLoopOptions loop_;
   SimulationOptions options_;
 };
 
