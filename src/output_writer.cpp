@@ -152,6 +152,21 @@ std::string format_summary_json(const Scenario& scenario, const SimulationResult
   t.insert("slack_tension", sim.slack_tension);
   t.insert("plant", plant_table(scenario.plant));
   if (auto balance = energy_balance(result.series)) t.insert("energy_balance", std::move(*balance));
+  if (scenario.closed_loop()) {
+    const ControllerSpec& c = scenario.controller;
+    toml::table ctl;
+    ctl.insert("law", c.law);
+    ctl.insert("mode", scenario.loop.mode == ControlMode::kSampled ? "sampled" : "continuous");
+    if (scenario.loop.mode == ControlMode::kSampled)
+      ctl.insert("sample_period", scenario.loop.sample_period);
+    ctl.insert("sensing", scenario.loop.sensing.kind == SensingOptions::Kind::kRig ? "rig" : "ideal");
+    ctl.insert("stretch", scenario.stretch == StretchModel::kStatic ? "static" : "none");
+    ctl.insert("design", plant_table(c.design));
+    t.insert("controller", std::move(ctl));
+    toml::table metrics;
+    for (const auto& [key, value] : result.metrics) metrics.insert(key, value);
+    t.insert("metrics", std::move(metrics));
+  }
 
   std::ostringstream os;
   os << toml::json_formatter{t} << '\n';  // non-finite numbers come out quoted ("nan")

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
@@ -303,7 +304,9 @@ const toml::table* section_table(const Reporter& rep, const toml::table& root,
   return t;
 }
 
-constexpr std::string_view kSections[] = {"plant", "initial", "input", "simulation", "output"};
+constexpr std::string_view kSections[] = {"plant",      "initial",    "input",   "simulation",
+                                          "output",     "trajectory", "controller", "sensing",
+                                          "actuator"};
 
 void check_top_level(const Reporter& rep, const toml::table& root) {
   const toml::node* first = nullptr;
@@ -320,7 +323,9 @@ void check_top_level(const Reporter& rep, const toml::table& root) {
     }
   }
   if (first == nullptr) return;
-  const std::string sections = "[plant], [initial], [input], [simulation], [output]";
+  const std::string sections =
+      "[plant], [initial], [input], [simulation], [output], [trajectory], [controller], [sensing], "
+      "[actuator]";
   if (first->is_table()) {
     rep.fail(first,
              fmt::format("unknown section '[{}]'; allowed sections: {}", first_key, sections));
@@ -475,9 +480,14 @@ void read_initial(const Reporter& rep, const toml::table* table, const CranePara
         !why.empty()) {
       s.fail(s.find("q"), fmt::format("initial.q = {}: {}", s.value_text("q"), why));
     }
+  } else if (type == "trajectory_start") {
+    constexpr std::string_view kAllowed[] = {"type", "q_offset", "qdot"};
+    s.check_keys(kAllowed, " for initial.type = \"trajectory_start\"");
+    ic.kind = InitialCondition::Kind::kTrajectoryStart;
+    ic.q = s.vector("q_offset", dof, note).value_or(Eigen::VectorXd::Zero(dof));
   } else {
     s.fail(s.find("type"), fmt::format("initial.type = {}: allowed: \"hanging_equilibrium\", "
-                                       "\"state\"",
+                                       "\"state\", \"trajectory_start\"",
                                        s.value_text("type")));
   }
   ic.qdot = s.vector("qdot", dof, note).value_or(Eigen::VectorXd::Zero(dof));
@@ -636,6 +646,284 @@ void read_output(const Reporter& rep, const toml::table* table, const std::strin
   }
 }
 
+// ---------------------------------------------------------------------------------------------
+// [trajectory], [controller], [sensing], [actuator]
+
+// An n x n matrix given as n numbers (the diagonal) or n arrays of n numbers; a bare number is
+// that multiple of the identity when allow_scalar.
+std::optional<Eigen::MatrixXd> read_matrix(const Section& s, std::string_view key, int n,
+                                           bool allow_scalar) {
+  const toml::node* node = s.find(key);
+  if (node == nullptr) return std::nullopt;
+  const std::string shape = fmt::format(
+      "{} must be {}an array of {} numbers (the diagonal) or of {} arrays of {} numbers", s.name(key),
+      allow_scalar ? "a number (times the identity), " : "", n, n, n);
+  auto number = [&](const toml::node& e, const std::string& where) {
+    double v = 0.0;
+    if (const auto* i = e.as_integer()) {
+      v = static_cast<double>(i->get());
+    } else if (const auto* f = e.as_floating_point()) {
+      v = f->get();
+    } else {
+      s.fail(&e, fmt::format("{} = {}: expected a number", where, render(e)));
+    }
+    if (!std::isfinite(v)) s.fail(&e, fmt::format("{} = {}: expected a finite number", where, render(e)));
+    return v;
+  };
+  if (node->is_number()) {
+    if (!allow_scalar) s.fail(node, fmt::format("{}; found {} = {}", shape, s.name(key), render(*node)));
+    return Eigen::MatrixXd(number(*node, s.name(key)) * Eigen::MatrixXd::Identity(n, n));
+  }
+  const auto* a = node->as_array();
+  if (a == nullptr || static_cast<int>(a->size()) != n)
+    s.fail(node, fmt::format("{}; found {} = {}", shape, s.name(key), render(*node)));
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n, n);
+  if (a->get(0)->is_array()) {
+    for (int i = 0; i < n; ++i) {
+      const toml::node& rn = *a->get(static_cast<std::size_t>(i));
+      const auto* row = rn.as_array();
+      if (row == nullptr || static_cast<int>(row->size()) != n)
+        s.fail(&rn, fmt::format("{}; found row {} = {}", shape, i, render(rn)));
+      for (int j = 0; j < n; ++j)
+        m(i, j) = number(*row->get(static_cast<std::size_t>(j)), fmt::format("{}[{}][{}]", s.name(key), i, j));
+    }
+  } else {
+    for (int i = 0; i < n; ++i)
+      m(i, i) = number(*a->get(static_cast<std::size_t>(i)), fmt::format("{}[{}]", s.name(key), i));
+  }
+  return m;
+}
+
+// Symmetric and positive definite (or semidefinite), else an error naming the key.
+void require_definite(const Section& s, std::string_view key, const Eigen::MatrixXd& m,
+                      bool semidefinite_ok) {
+  const double asym = (m - m.transpose()).cwiseAbs().maxCoeff();
+  if (asym > 1e-12 * std::max(1.0, m.cwiseAbs().maxCoeff()))
+    s.fail(s.find(key), fmt::format("{} = {} is not symmetric; allowed: a symmetric positive {}definite "
+                                    "matrix",
+                                    s.name(key), s.value_text(key), semidefinite_ok ? "semi" : ""));
+  const double lmin = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m).eigenvalues().minCoeff();
+  if (semidefinite_ok ? lmin < 0.0 : !(lmin > 0.0))
+    s.fail(s.find(key), fmt::format("{} = {} has smallest eigenvalue {:.6g}; allowed: a symmetric "
+                                    "positive {}definite matrix",
+                                    s.name(key), s.value_text(key), lmin,
+                                    semidefinite_ok ? "semi" : ""));
+}
+
+void read_trajectory(const Reporter& rep, const toml::table* table, const CraneParams& plant,
+                     Scenario& sc) {
+  const Section s(rep, table, "trajectory");
+  constexpr std::string_view kAllowed[] = {"table", "stretch"};
+  s.check_keys(kAllowed);
+  const toml::node* n = s.find("table");
+  if (n == nullptr) s.required("table", " (rows [t_start, t_end, rho_i_x, rho_i_y, rho_f_x, rho_f_y])");
+  const auto* rows = n->as_array();
+  const std::string shape =
+      "trajectory.table must be an array of rows [t_start, t_end, rho_i_x, rho_i_y, rho_f_x, "
+      "rho_f_y] ([s, s, m, m, m, m])";
+  if (rows == nullptr || rows->empty()) s.fail(n, fmt::format("{}; found {}", shape, render(*n)));
+  sc.trajectory.clear();
+  for (std::size_t i = 0; i < rows->size(); ++i) {
+    const toml::node& rn = *rows->get(i);
+    const auto* row = rn.as_array();
+    if (row == nullptr || row->size() != 6)
+      s.fail(&rn, fmt::format("{}; found row {} = {}", shape, i + 1, render(rn)));
+    double v[6];
+    for (std::size_t j = 0; j < 6; ++j) {
+      const toml::node& e = *row->get(j);
+      if (const auto* vi = e.as_integer()) v[j] = static_cast<double>(vi->get());
+      else if (const auto* vf = e.as_floating_point()) v[j] = vf->get();
+      else s.fail(&e, fmt::format("trajectory.table row {} entry {} = {}: expected a number", i + 1, j + 1, render(e)));
+    }
+    sc.trajectory.push_back({v[0], v[1], {v[2], v[3]}, {v[4], v[5]}});
+  }
+  try {
+    sc.loop.reference.emplace(sc.trajectory);
+  } catch (const TrajectoryError& e) {
+    s.fail(n, fmt::format("trajectory.table: {}", e.what()));
+  }
+  sc.stretch = plant.modes > 0 ? StretchModel::kStatic : StretchModel::kNone;
+  if (const auto st = s.string("stretch")) {
+    if (*st == "none") sc.stretch = StretchModel::kNone;
+    else if (*st == "static") sc.stretch = StretchModel::kStatic;
+    else s.fail(s.find("stretch"), fmt::format("trajectory.stretch = {}: allowed: \"none\" (rigid cable), "
+                                               "\"static\" (the static stretch of the hanging cable)",
+                                               s.value_text("stretch")));
+  }
+}
+
+constexpr std::string_view kLaws[] = {"mu_tip",     "pd1",           "pd2",      "pd3",     "asmc_qa",
+                                      "asmc_rho_a", "asmc_boundary", "asmc_5_1", "asmc_5_2"};
+
+void read_controller(const Reporter& rep, const toml::table* table, Scenario& sc) {
+  const Section s(rep, table, "controller");
+  const auto law = s.string("law");
+  if (!law) s.required("law", fmt::format("; allowed: {}", join(kLaws)));
+  if (std::find(std::begin(kLaws), std::end(kLaws), *law) == std::end(kLaws))
+    s.fail(s.find("law"), fmt::format("controller.law = {}: unknown controller; allowed: {}",
+                                      s.value_text("law"), join(kLaws)));
+  ControllerSpec& c = sc.controller;
+  c.law = *law;
+  const bool mu_tip = c.law == "mu_tip";
+  const bool pd = c.law.starts_with("pd");
+  const bool asmc = c.law.starts_with("asmc");
+  std::vector<std::string_view> allowed = {"law", "mode", "sample_rate", "design", "lambda", "kd"};
+  if (mu_tip) allowed.insert(allowed.end(), {"mu", "jacobian"});
+  if (asmc) allowed.insert(allowed.end(), {"alpha", "gamma", "initial_estimate"});
+  if (asmc && c.law != "asmc_5_1" && c.law != "asmc_5_2")
+    allowed.insert(allowed.end(), {"delta_theta", "delta_phi", "delta_rate"});
+  if (c.law == "asmc_boundary") allowed.push_back("epsilon");
+  if (c.law == "asmc_5_1") std::erase(allowed, std::string_view("gamma")), std::erase(allowed, std::string_view("initial_estimate"));
+  s.check_keys(allowed, fmt::format(" for controller.law = {}", quote_string(c.law)));
+
+  if (const auto mode = s.string("mode")) {
+    if (*mode == "continuous") sc.loop.mode = ControlMode::kContinuous;
+    else if (*mode == "sampled") sc.loop.mode = ControlMode::kSampled;
+    else s.fail(s.find("mode"), fmt::format("controller.mode = {}: allowed: \"continuous\", \"sampled\"",
+                                            s.value_text("mode")));
+  }
+  if (const auto rate = s.number("sample_rate", kPositive, "Hz")) {
+    if (sc.loop.mode != ControlMode::kSampled)
+      s.fail(s.find("sample_rate"), "controller.sample_rate is only used with controller.mode = \"sampled\"");
+    sc.loop.sample_period = 1.0 / *rate;
+  } else if (sc.loop.mode == ControlMode::kSampled) {
+    s.required("sample_rate", " [Hz] for controller.mode = \"sampled\"");
+  }
+
+  // The design model: the plant, with overrides.
+  c.design = sc.plant;
+  if (const toml::node* dn = s.find("design")) {
+    const auto* dt = dn->as_table();
+    if (dt == nullptr) s.fail(dn, fmt::format("controller.design = {}: expected a table of plant keys", render(*dn)));
+    const Section ds(rep, dt, "controller.design");
+    std::vector<std::string_view> keys;
+    for (const ScalarField& f : plant_scalar_fields()) keys.push_back(f.key);
+    ds.check_keys(keys);
+    for (const ScalarField& f : plant_scalar_fields())
+      if (const auto v = ds.number(f.key)) c.design.*f.member = *v;
+    try {
+      c.design.validate();
+    } catch (const std::invalid_argument& e) {
+      ds.fail(nullptr, fmt::format("controller.design: {}", e.what()));
+    }
+  }
+
+  auto gain2 = [&](std::string_view key, Eigen::Matrix2d& target) {
+    if (const auto m = read_matrix(s, key, 2, false)) {
+      require_definite(s, key, *m, false);
+      target = *m;
+    }
+  };
+  if (mu_tip) {
+    MuTipConfig& m = c.mu_tip;
+    m.mu = s.number_or("mu", m.mu, Range{0.0, 1.0, false, true});
+    gain2("lambda", m.lambda);
+    gain2("kd", m.kd);
+    if (const auto j = s.string("jacobian")) {
+      if (*j == "consistent") m.jacobian = FlexJacobianForm::kConsistent;
+      else if (*j == "printed") m.jacobian = FlexJacobianForm::kPrinted;
+      else s.fail(s.find("jacobian"), fmt::format("controller.jacobian = {}: allowed: \"consistent\", \"printed\"",
+                                                  s.value_text("jacobian")));
+    }
+  } else if (pd) {
+    PdConfig& m = c.pd;
+    m.feedforward = c.law == "pd1" ? PdFeedforward::kReference
+                    : c.law == "pd2" ? PdFeedforward::kDesired : PdFeedforward::kGravity;
+    gain2("lambda", m.lambda);
+    gain2("kd", m.kd);
+  } else {
+    SlidingModeConfig& m = c.sliding;
+    m.coordinates = c.law == "asmc_rho_a" ? SlidingCoordinates::kRhoA : SlidingCoordinates::kQa;
+    m.feedforward = c.law == "asmc_5_1" ? SlidingFeedforward::kNone
+                    : c.law == "asmc_5_2" ? SlidingFeedforward::kGravity : SlidingFeedforward::kFull;
+    if (c.law == "asmc_5_2") {
+      m.gamma.setZero();
+      m.gamma(10, 10) = m.gamma(11, 11) = 10.0;
+    }
+    if (const auto l = read_matrix(s, "lambda", 2, false)) {
+      if (((*l) - Eigen::Matrix2d(l->diagonal().asDiagonal())).cwiseAbs().maxCoeff() != 0.0 ||
+          !(l->diagonal().minCoeff() > 0.0))
+        s.fail(s.find("lambda"), fmt::format("controller.lambda = {}: the sliding surface needs lambda = "
+                                             "diag(lambda_1, lambda_2) with both > 0",
+                                             s.value_text("lambda")));
+      m.lambda = l->diagonal();
+    }
+    m.alpha = s.number_or("alpha", m.alpha, kAny, "m/(s rad)");
+    gain2("kd", m.kd);
+    if (const auto g = read_matrix(s, "gamma", 12, true)) {
+      require_definite(s, "gamma", *g, c.law == "asmc_5_2");
+      m.gamma = *g;
+    }
+    if (c.law == "asmc_boundary") {
+      m.epsilon = s.required_number("epsilon", kPositive, "", " for controller.law = \"asmc_boundary\"");
+    }
+    if (const auto ie = s.string("initial_estimate")) {
+      if (*ie == "nominal") m.initial_estimate = AdaptiveInit::kNominal;
+      else if (*ie == "zero") m.initial_estimate = AdaptiveInit::kZero;
+      else s.fail(s.find("initial_estimate"), fmt::format("controller.initial_estimate = {}: allowed: \"nominal\", \"zero\"",
+                                                          s.value_text("initial_estimate")));
+    }
+    if (const auto v = s.number("delta_theta", kNonNegative)) m.delta_theta = *v;
+    if (const auto v = s.number("delta_phi", kNonNegative)) m.delta_phi = *v;
+    if (const auto dr = s.string("delta_rate")) {
+      if (*dr == "absolute") m.delta_rate = DeltaRate::kAbsolute;
+      else if (*dr == "signed") m.delta_rate = DeltaRate::kSigned;
+      else s.fail(s.find("delta_rate"), fmt::format("controller.delta_rate = {}: allowed: \"absolute\" "
+                                                    "(|thetadot|, |phidot|), \"signed\" (as printed in (4.13))",
+                                                    s.value_text("delta_rate")));
+    }
+  }
+}
+
+void read_sensing(const Reporter& rep, const toml::table* table, ClosedLoopOptions& loop) {
+  const Section s(rep, table, "sensing");
+  constexpr std::string_view kAllowed[] = {"kind", "resolution", "noise_std", "position_cutoff_hz",
+                                           "rate_cutoff_hz", "seed"};
+  s.check_keys(kAllowed);
+  SensingOptions& o = loop.sensing;
+  if (const auto k = s.string("kind")) {
+    if (*k == "ideal") o.kind = SensingOptions::Kind::kIdeal;
+    else if (*k == "rig") o.kind = SensingOptions::Kind::kRig;
+    else s.fail(s.find("kind"), fmt::format("sensing.kind = {}: allowed: \"ideal\", \"rig\"", s.value_text("kind")));
+  }
+  const bool rig = o.kind == SensingOptions::Kind::kRig;
+  if (!rig && (s.find("resolution") || s.find("noise_std") || s.find("position_cutoff_hz") ||
+               s.find("rate_cutoff_hz") || s.find("seed")))
+    s.fail(table, "sensing: resolution, noise_std, cutoffs and seed need sensing.kind = \"rig\"");
+  const std::string note = " (x_a [m], phi [rad], theta [rad])";
+  auto nonneg3 = [&](std::string_view key, Eigen::Vector3d& target) {
+    if (const auto v = s.vector(key, 3, note)) {
+      if (v->minCoeff() < 0.0)
+        s.fail(s.find(key), fmt::format("{} = {}: entries must be >= 0", s.name(key), s.value_text(key)));
+      target = *v;
+    }
+  };
+  nonneg3("resolution", o.resolution);
+  nonneg3("noise_std", o.noise_std);
+  o.position_cutoff_hz = s.number_or("position_cutoff_hz", o.position_cutoff_hz, kNonNegative, "Hz");
+  o.rate_cutoff_hz = s.number_or("rate_cutoff_hz", o.rate_cutoff_hz, kPositive, "Hz");
+  if (const auto seed = s.integer("seed", 0, std::numeric_limits<unsigned>::max())) o.seed = static_cast<unsigned>(*seed);
+  if (rig && loop.mode != ControlMode::kSampled)
+    s.fail(table, "sensing.kind = \"rig\" needs controller.mode = \"sampled\" (a rig samples its encoders)");
+  if (rig) {
+    const double nyquist = 0.5 / loop.sample_period;
+    for (std::string_view key : {std::string_view("position_cutoff_hz"), std::string_view("rate_cutoff_hz")}) {
+      const double f = key == "rate_cutoff_hz" ? o.rate_cutoff_hz : o.position_cutoff_hz;
+      if (f >= nyquist)
+        s.fail(s.find(key), fmt::format("{} = {} Hz: must be below the Nyquist frequency {} Hz of the "
+                                        "controller's sample rate", s.name(key), f, nyquist));
+    }
+  }
+}
+
+void read_actuator(const Reporter& rep, const toml::table* table, ClosedLoopOptions& loop) {
+  const Section s(rep, table, "actuator");
+  constexpr std::string_view kAllowed[] = {"max_force", "max_torque"};
+  s.check_keys(kAllowed);
+  loop.limits.max_force = s.number_or("max_force", loop.limits.max_force, kPositive, "N");
+  loop.limits.max_torque = s.number_or("max_torque", loop.limits.max_torque, kPositive, "N m");
+}
+
 std::string stem_of(std::string_view source_name) {
   if (source_name.empty() || source_name.front() == '<') return "scenario";
   const std::string stem = std::filesystem::path(source_name).stem().string();
@@ -668,6 +956,29 @@ Scenario parse_scenario(std::string_view toml_text, std::string_view source_name
   read_input(rep, section_table(rep, root, "input"), sc.input);
   read_simulation(rep, section_table(rep, root, "simulation"), sc.plant, sc.simulation);
   read_output(rep, section_table(rep, root, "output"), sc.name, sc.simulation, sc.output);
+
+  const toml::table* controller = section_table(rep, root, "controller");
+  const toml::table* trajectory = section_table(rep, root, "trajectory");
+  const toml::table* input = section_table(rep, root, "input");
+  for (std::string_view key : {"sensing", "actuator"})
+    if (controller == nullptr && root.get(key) != nullptr)
+      rep.fail(root.get(key), fmt::format("[{}] needs a [controller]", key));
+  if (controller == nullptr) {
+    if (trajectory != nullptr) rep.fail(trajectory, "[trajectory] needs a [controller] to track it");
+    if (sc.initial.kind == InitialCondition::Kind::kTrajectoryStart)
+      rep.fail(section_table(rep, root, "initial"), "initial.type = \"trajectory_start\" needs a [trajectory]");
+    return sc;
+  }
+  if (input != nullptr)
+    rep.fail(input, "[input] (open-loop inputs) and [controller] exclude each other: the controller "
+                    "sets f and tau");
+  if (trajectory == nullptr) rep.fail(controller, "[controller] needs a [trajectory] to track");
+  read_trajectory(rep, trajectory, sc.plant, sc);
+  read_controller(rep, controller, sc);
+  read_sensing(rep, section_table(rep, root, "sensing"), sc.loop);
+  read_actuator(rep, section_table(rep, root, "actuator"), sc.loop);
+  if (sc.stretch == StretchModel::kStatic && sc.controller.design.modes == 0)
+    rep.fail(trajectory, "trajectory.stretch = \"static\" needs a flexible cable (plant.modes >= 1)");
   return sc;
 }
 
@@ -689,7 +1000,7 @@ void initial_state(const Scenario& scenario, const CraneModel& model, Eigen::Vec
                    Eigen::VectorXd& qdot0) {
   const InitialCondition& ic = scenario.initial;
   const int dof = model.dof();
-  const bool hanging = ic.kind == InitialCondition::Kind::kHangingEquilibrium;
+  const bool hanging = ic.kind != InitialCondition::Kind::kState;
   const std::string q_key = hanging ? "initial.q_offset" : "initial.q";
   const auto check_size = [&](const Eigen::VectorXd& v, const std::string& key) {
     if (v.size() != dof) {
@@ -698,12 +1009,29 @@ void initial_state(const Scenario& scenario, const CraneModel& model, Eigen::Vec
     }
   };
   if (hanging) {
-    if (const std::string why =
-            configuration_problem(model.params(), ic.phi, 0.0, "initial.phi", "");
+    double phi = ic.phi, x_a = 0.0;
+    if (ic.kind == InitialCondition::Kind::kTrajectoryStart) {
+      if (scenario.trajectory.empty())
+        throw ScenarioError(fmt::format("{}: initial.type = \"trajectory_start\" needs a [trajectory]",
+                                        scenario.source));
+      // The plant's own equilibrium: its static stretch if the cable is elastic.
+      const DesiredMap map(model.params(),
+                           model.modes() > 0 ? StretchModel::kStatic : StretchModel::kNone);
+      DesiredState start;
+      map.evaluate(QuinticTrajectory(scenario.trajectory).evaluate(0.0), start);
+      phi = start.qa(1);
+      x_a = start.qa(0);
+    }
+    if (const std::string why = configuration_problem(
+            model.params(), phi, 0.0,
+            ic.kind == InitialCondition::Kind::kTrajectoryStart ? "phi_d(0) of the trajectory"
+                                                                : "initial.phi",
+            "");
         !why.empty()) {
       throw ScenarioError(fmt::format("{}: {}", scenario.source, why));
     }
-    q0 = model.hanging_equilibrium(ic.phi).q;
+    q0 = model.hanging_equilibrium(phi).q;
+    q0(coord::kXa) = x_a;
     if (ic.q.size() != 0) {
       check_size(ic.q, q_key);
       q0 += ic.q;
@@ -720,7 +1048,7 @@ void initial_state(const Scenario& scenario, const CraneModel& model, Eigen::Vec
   }
   if (const std::string why =
           configuration_problem(model.params(), q0(coord::kPhi), q0(coord::kTheta),
-                                hanging ? "initial.phi + initial.q_offset[1]" : "initial.q[1]",
+                                hanging ? "phi + initial.q_offset[1]" : "initial.q[1]",
                                 hanging ? "initial.q_offset[2]" : "initial.q[2]");
       !why.empty()) {
     throw ScenarioError(fmt::format("{}: {}", scenario.source, why));

@@ -233,6 +233,114 @@ std::vector<KeyCase> all_key_cases() {
                [](S s) { return s.output.directory == "results/x"; }, "3", "3: expected a string"});
   c.push_back({"[output]", "directory", "\"r\"", [](S s) { return s.output.directory == "r"; },
                "\"\"", "\"\""});
+
+  // [trajectory], [controller], [sensing], [actuator]: a closed-loop document around the key.
+  const std::string traj = "[trajectory]\ntable = [[0, 1, 0, 4, 0, 4]]\nstretch = \"none\"\n";
+  auto law = [&](const std::string& name, const std::string& more = "") {
+    return fmt::format("law = \"{}\"\n{}{}", name, more, traj);
+  };
+  const std::string sampled = "[controller]\nlaw = \"asmc_5_1\"\nmode = \"sampled\"\nsample_rate = 500\n";
+  c.push_back({"[controller]", "law", "\"mu_tip\"", [](S s) { return s.controller.law == "mu_tip"; },
+               "\"lqr\"", "\"lqr\": unknown controller; allowed: mu_tip, pd1", traj});
+  c.push_back({"[controller]", "mode", "\"sampled\"",
+               [](S s) { return s.loop.mode == ControlMode::kSampled; }, "\"discrete\"",
+               "\"discrete\": allowed: \"continuous\", \"sampled\"", law("asmc_5_1", "sample_rate = 500\n")});
+  c.push_back({"[controller]", "sample_rate", "500",
+               [](S s) { return s.loop.sample_period == 1.0 / 500; }, "0", "0 [Hz] is out of range",
+               law("asmc_5_1", "mode = \"sampled\"\n")});
+  c.push_back({"[controller]", "mu", "0.9", [](S s) { return s.controller.mu_tip.mu == 0.9; }, "1.0",
+               "1.0 is out of range; allowed: [0, 1)", law("mu_tip")});
+  c.push_back({"[controller]", "mu", "0.9", [](S s) { return s.controller.mu_tip.mu == 0.9; }, "-0.1",
+               "-0.1 is out of range", law("mu_tip")});
+  c.push_back({"[controller]", "lambda", "[2, 3]",
+               [](S s) { return s.controller.mu_tip.lambda == Eigen::Vector2d(2, 3).asDiagonal().toDenseMatrix(); },
+               "[1, -1]", "smallest eigenvalue -1", law("mu_tip")});
+  c.push_back({"[controller]", "lambda", "[2, 3]",
+               [](S s) { return s.controller.mu_tip.lambda(1, 1) == 3; }, "[1, 2, 3]",
+               "an array of 2 numbers (the diagonal) or of 2 arrays of 2 numbers", law("mu_tip")});
+  c.push_back({"[controller]", "kd", "[[2, 1], [1, 2]]",
+               [](S s) { return s.controller.mu_tip.kd(0, 1) == 1; }, "[[1, 2], [0, 1]]",
+               "is not symmetric", law("mu_tip")});
+  c.push_back({"[controller]", "kd", "[5, 6]", [](S s) { return s.controller.pd.kd(1, 1) == 6; },
+               "[0, 1]", "smallest eigenvalue 0", law("pd2")});
+  c.push_back({"[controller]", "jacobian", "\"printed\"",
+               [](S s) { return s.controller.mu_tip.jacobian == FlexJacobianForm::kPrinted; },
+               "\"other\"", "\"other\": allowed: \"consistent\", \"printed\"", law("mu_tip")});
+  c.push_back({"[controller]", "lambda", "[16, 4]",
+               [](S s) { return s.controller.sliding.lambda == Eigen::Vector2d(16, 4); },
+               "[[1, 0.5], [0.5, 1]]", "lambda = diag(lambda_1, lambda_2) with both > 0", law("asmc_qa")});
+  c.push_back({"[controller]", "alpha", "2.5", [](S s) { return s.controller.sliding.alpha == 2.5; },
+               "\"x\"", "\"x\": expected a number", law("asmc_qa")});
+  c.push_back({"[controller]", "gamma", "2.0",
+               [](S s) { return s.controller.sliding.gamma == 2.0 * AdaptiveGain::Identity(); },
+               "[1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, -1]", "smallest eigenvalue -1", law("asmc_qa")});
+  c.push_back({"[controller]", "gamma", "[0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 5, 5]",
+               [](S s) { return s.controller.sliding.gamma(11, 11) == 5 && s.controller.sliding.gamma(0, 0) == 0; },
+               "[0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 5, -5]", "positive semidefinite", law("asmc_5_2")});
+  c.push_back({"[controller]", "gamma", "1.0", [](S s) { return s.controller.sliding.gamma(3, 3) == 1; },
+               "0.0", "positive definite", law("asmc_rho_a")});
+  c.push_back({"[controller]", "epsilon", "0.02", [](S s) { return s.controller.sliding.epsilon == 0.02; },
+               "0", "0 is out of range; allowed: (0, inf)", law("asmc_boundary")});
+  c.push_back({"[controller]", "initial_estimate", "\"zero\"",
+               [](S s) { return s.controller.sliding.initial_estimate == AdaptiveInit::kZero; },
+               "\"guess\"", "\"guess\": allowed: \"nominal\", \"zero\"", law("asmc_qa")});
+  c.push_back({"[controller]", "delta_theta", "500",
+               [](S s) { return s.controller.sliding.delta_theta == 500.0; }, "-1", "-1 is out of range",
+               law("asmc_qa")});
+  c.push_back({"[controller]", "delta_phi", "0.5",
+               [](S s) { return s.controller.sliding.delta_phi == 0.5; }, "-2", "-2 is out of range",
+               law("asmc_boundary", "epsilon = 0.1\n")});
+  c.push_back({"[controller]", "delta_rate", "\"signed\"",
+               [](S s) { return s.controller.sliding.delta_rate == DeltaRate::kSigned; }, "\"both\"",
+               "\"both\": allowed: \"absolute\"", law("asmc_rho_a")});
+  c.push_back({"[controller]", "design", "{ payload_mass = 450.0 }",
+               [](S s) { return s.controller.design.payload_mass == 450.0 && s.plant.payload_mass == 500.0; },
+               "{ payload_mass = -1.0 }", "plant.payload_mass = -1", law("asmc_qa")});
+  c.push_back({"[controller]", "design", "{ payload_mass = 450.0 }",
+               [](S s) { return s.controller.design.payload_mass == 450.0; },
+               "{ modes = 3 }", "unknown key 'controller.design.modes'", law("asmc_qa")});
+  const std::string ctl = "[controller]\nlaw = \"asmc_qa\"\n";
+  c.push_back({"[trajectory]", "table", "[[0, 2, 0, 5, 1, 4]]",
+               [](S s) { return s.trajectory.size() == 1 && s.trajectory[0].rho_f == Eigen::Vector2d(1, 4); },
+               "[[0, 2, 0, 5, 1]]", "found row 1 = [0, 2, 0, 5, 1]", ctl});
+  c.push_back({"[trajectory]", "table", "[[0, 2, 0, 5, 1, 4]]",
+               [](S s) { return s.loop.reference.has_value(); },
+               "[[0, 1, 0, 5, 0, 5], [2, 3, 0, 5, 0, 5]]", "gap in time", ctl});
+  c.push_back({"[trajectory]", "table", "[[0, 2, 0, 5, 1, 4]]",
+               [](S s) { return s.trajectory[0].t_end == 2; },
+               "[[0, 1, 0, 5, 0, 5], [1, 3, 0, 4, 0, 5]]", "discontinuous position", ctl});
+  c.push_back({"[trajectory]", "stretch", "\"none\"", [](S s) { return s.stretch == StretchModel::kNone; },
+               "\"elastic\"", "\"elastic\": allowed: \"none\"",
+               "table = [[0, 1, 0, 4, 0, 4]]\n" + ctl});
+  const std::string rig = "resolution = [1e-4, 1e-3, 1e-3]\n" + sampled + traj;
+  c.push_back({"[sensing]", "kind", "\"rig\"",
+               [](S s) { return s.loop.sensing.kind == SensingOptions::Kind::kRig; }, "\"camera\"",
+               "\"camera\": allowed: \"ideal\", \"rig\"", sampled + traj});
+  c.push_back({"[sensing]", "resolution", "[1e-4, 2e-3, 3e-3]",
+               [](S s) { return s.loop.sensing.resolution(2) == 3e-3; }, "[1, 2]",
+               "found 2 entries; required: 3", "kind = \"rig\"\n" + sampled + traj});
+  c.push_back({"[sensing]", "noise_std", "[1e-5, 0, 0]",
+               [](S s) { return s.loop.sensing.noise_std(0) == 1e-5; }, "[-1, 0, 0]",
+               "entries must be >= 0", "kind = \"rig\"\n" + sampled + traj});
+  c.push_back({"[sensing]", "position_cutoff_hz", "50",
+               [](S s) { return s.loop.sensing.position_cutoff_hz == 50; }, "-1", "-1 [Hz] is out of range",
+               "kind = \"rig\"\n" + sampled + traj});
+  c.push_back({"[sensing]", "rate_cutoff_hz", "30",
+               [](S s) { return s.loop.sensing.rate_cutoff_hz == 30; }, "0", "0 [Hz] is out of range",
+               "kind = \"rig\"\n" + sampled + traj});
+  c.push_back({"[sensing]", "rate_cutoff_hz", "30",
+               [](S s) { return s.loop.sensing.rate_cutoff_hz == 30; }, "400", "below the Nyquist frequency 250 Hz",
+               "kind = \"rig\"\n" + sampled + traj});
+  c.push_back({"[sensing]", "seed", "7", [](S s) { return s.loop.sensing.seed == 7u; }, "-1",
+               "-1 is out of range", "kind = \"rig\"\n" + sampled + traj});
+  c.push_back({"[actuator]", "max_force", "100", [](S s) { return s.loop.limits.max_force == 100; }, "0",
+               "0 [N] is out of range", sampled + traj});
+  c.push_back({"[actuator]", "max_torque", "10", [](S s) { return s.loop.limits.max_torque == 10; }, "-1",
+               "-1 [N m] is out of range", sampled + traj});
+  c.push_back({"[initial]", "type", "\"trajectory_start\"",
+               [](S s) { return s.initial.kind == InitialCondition::Kind::kTrajectoryStart; }, "\"start\"",
+               "\"trajectory_start\"", ctl + traj});
+  (void)rig;
   return c;
 }
 
@@ -540,6 +648,52 @@ TEST(Scenario, LoadScenarioReadsAFileAndNamesItsStem) {
   EXPECT_EQ(s.name, path.stem().string());
   EXPECT_EQ(s.output.directory, "out/" + path.stem().string());
   std::filesystem::remove(path);
+}
+
+TEST(Scenario, ClosedLoopSectionsMustFitTogether) {
+  const std::string traj = "[trajectory]\ntable = [[0, 1, 0, 4, 0, 4]]\n";
+  const std::string ctl = "[controller]\nlaw = \"asmc_qa\"\n";
+  struct Case { std::string doc, fragment; };
+  const std::vector<Case> cases = {
+      {ctl, "[controller] needs a [trajectory] to track"},
+      {traj, "[trajectory] needs a [controller] to track it"},
+      {"[sensing]\nkind = \"rig\"\n", "[sensing] needs a [controller]"},
+      {"[actuator]\nmax_force = 3\n", "[actuator] needs a [controller]"},
+      {ctl + traj + "[input]\nf = { type = \"constant\", value = 1 }\n", "exclude each other"},
+      {"[controller]\nlaw = \"asmc_boundary\"\n" + traj, "controller.epsilon is required"},
+      {"[controller]\nlaw = \"asmc_qa\"\nmode = \"sampled\"\n" + traj, "controller.sample_rate is required"},
+      {ctl + "sample_rate = 100\n" + traj, "only used with controller.mode = \"sampled\""},
+      {ctl + traj + "[sensing]\nkind = \"rig\"\n", "needs controller.mode = \"sampled\""},
+      {ctl + traj + "[sensing]\nresolution = [1, 1, 1]\n", "need sensing.kind = \"rig\""},
+      {"[controller]\nlaw = \"mu_tip\"\nepsilon = 0.1\n" + traj,
+       "unknown key 'controller.epsilon' for controller.law = \"mu_tip\""},
+      {"[controller]\nlaw = \"asmc_5_1\"\ngamma = 1\n" + traj, "unknown key 'controller.gamma'"},
+      {"[plant]\nmodes = 0\n" + ctl + traj + "stretch = \"static\"\n", "needs a flexible cable"},
+      {"[initial]\ntype = \"trajectory_start\"\n", "needs a [trajectory]"},
+  };
+  for (const Case& c : cases) {
+    const std::string msg = error_of(c.doc + kDuration);
+    EXPECT_NE(msg.find(c.fragment), std::string::npos) << msg << "\n--\n" << c.doc;
+    EXPECT_EQ(msg.rfind(kFile, 0), 0u) << msg;
+  }
+}
+
+TEST(Scenario, ClosedLoopDefaults) {
+  const Scenario s = parse(std::string("[plant]\nmodes = 2\n[controller]\nlaw = \"mu_tip\"\n"
+                                       "[trajectory]\ntable = [[0, 1, 0, 4, 0, 4]]\n") + kDuration);
+  EXPECT_TRUE(s.closed_loop());
+  EXPECT_EQ(s.stretch, StretchModel::kStatic);  // an elastic plant stretches by default
+  EXPECT_EQ(s.loop.mode, ControlMode::kContinuous);
+  EXPECT_EQ(s.loop.sensing.kind, SensingOptions::Kind::kIdeal);
+  EXPECT_EQ(s.controller.mu_tip.mu, MuTipConfig{}.mu);
+  EXPECT_EQ(s.controller.design.payload_mass, s.plant.payload_mass);
+  const Scenario r = parse(std::string("[plant]\nmodes = 0\n[controller]\nlaw = \"asmc_5_2\"\n"
+                                       "[trajectory]\ntable = [[0, 1, 0, 4, 0, 4]]\n") + kDuration);
+  EXPECT_EQ(r.stretch, StretchModel::kNone);
+  // (5.2): Gamma = diag(0_10, 10, 10) unless given.
+  EXPECT_EQ(r.controller.sliding.gamma.diagonal().head<10>().norm(), 0.0);
+  EXPECT_EQ(r.controller.sliding.gamma(10, 10), 10.0);
+  EXPECT_EQ(r.controller.sliding.feedforward, SlidingFeedforward::kGravity);
 }
 
 }  // namespace
