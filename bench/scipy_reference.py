@@ -76,6 +76,7 @@ class Crane:
         self.n = n = int(p["modes"])
         self.d = 3 + n
         self.m2, self.mw, self.r = p["payload_mass"], p["winch_mass"], p["winch_radius"]
+        self.jm = p.get("winch_inertia", 0.0)
         self.L, self.g = p["nominal_length"], p["gravity"]
         area = math.pi * p["cable_radius"] ** 2
         self.mu = p["cable_density"] * area
@@ -109,7 +110,7 @@ class Crane:
         m[0, 0] = self.m_total
         m[0, 1] = r * s * (m2 + mu * (l + l1q))
         m[0, 2] = -c * (m2 * pl + mu * (l * l / 2 + l * l2q))
-        m[1, 1] = r * r * (self.mw / 2 + m2 + mu * (self.L + 2 * l1q + q11q / l))
+        m[1, 1] = r * r * (self.mw / 2 + m2 + mu * (self.L + 2 * l1q + q11q / l)) + self.jm
         m[2, 2] = m2 * pl ** 2 + mu * (l ** 3 / 3 + 2 * l * l * l21q + l * q22q)
         if self.n:
             m[0, 3:] = -s * (m2 * b.psi_l + mu * l * b.l2)

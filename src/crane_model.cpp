@@ -68,7 +68,8 @@ void CraneModel::build_kernel() {
   const int n = modes();
   const detail::KernelParams kp{m_total_,
                                 params_.payload_mass,
-                                params_.winch_mass,
+                                0.5 * params_.winch_mass * params_.winch_radius *
+                                        params_.winch_radius + params_.winch_inertia,
                                 params_.winch_radius,
                                 params_.nominal_length,
                                 params_.gravity,

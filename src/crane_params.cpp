@@ -14,12 +14,14 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-const std::array<ScalarField, 10> kScalarFields{{
+const std::array<ScalarField, 11> kScalarFields{{
     {"trolley_mass", "kg", "m1", &CraneParams::trolley_mass, 0.0, kInf, true, "trolley mass"},
     {"payload_mass", "kg", "m2", &CraneParams::payload_mass, 0.0, kInf, true, "payload mass"},
     {"winch_mass", "kg", "mw", &CraneParams::winch_mass, 0.0, kInf, true,
      "winch drum mass (disc inertia mw r^2/2)"},
     {"winch_radius", "m", "r", &CraneParams::winch_radius, 0.0, kInf, true, "winch drum radius"},
+    {"winch_inertia", "kg m^2", "J_m", &CraneParams::winch_inertia, 0.0, kInf, false,
+     "motor and gearbox inertia reflected to the drum axis, added to mw r^2/2"},
     {"cable_youngs_modulus", "Pa", "E", &CraneParams::cable_youngs_modulus, 0.0, kInf, true,
      "cable Young's modulus"},
     {"cable_density", "kg/m^3", "rho_c", &CraneParams::cable_density, 0.0, kInf, false,

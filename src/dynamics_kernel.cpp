@@ -84,7 +84,7 @@ class Kernel final : public DynamicsKernel {
     m(0, 0) = p_.m_total;
     m(0, 1) = r * t.s * (m2 + mu * (l + t.l1q));
     m(0, 2) = -t.c * (m2 * t.p_l + mu * (0.5 * l * l + l * t.l2q));
-    m(1, 1) = r * r * (0.5 * p_.mw + m2 + mu * (p_.L + 2.0 * t.l1q + t.q11q / l));
+    m(1, 1) = p_.drum_inertia + r * r * (m2 + mu * (p_.L + 2.0 * t.l1q + t.q11q / l));
     m(1, 2) = 0.0;
     m(2, 2) = m2 * t.p_l * t.p_l + mu * (l * l * l / 3.0 + 2.0 * l * l * t.l21q + l * t.q22q);
     if (has_modes()) {

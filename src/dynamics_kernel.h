@@ -27,7 +27,7 @@ class DynamicsKernel {
 };
 
 struct KernelParams {
-  double m_total, m2, mw, r, L, g, mu, ea, c_theta;
+  double m_total, m2, drum_inertia, r, L, g, mu, ea, c_theta;  // drum_inertia = mw r^2/2 + J_m
 };
 
 std::unique_ptr<DynamicsKernel> make_kernel(const KernelParams& kp, const RitzBasis& basis,

@@ -16,7 +16,7 @@ RigidReduction rigid_reduction(const CraneParams& p, double phi, double theta,
 
   RigidReduction out;
   out.mass << p.trolley_mass + p.winch_mass + m2 + mu * p.nominal_length, r * s * a, -c * b,
-      r * s * a, r * r * (0.5 * p.winch_mass + m2 + mu * p.nominal_length), 0.0,
+      r * s * a, r * r * (0.5 * p.winch_mass + m2 + mu * p.nominal_length) + p.winch_inertia, 0.0,
       -c * b, 0.0, m2 * l * l + mu * l * l * l / 3.0;
   out.c_non << 0.0, r * r * mu * s * phd, -s * b * thd - 2.0 * r * c * a * phd,
       0.0, 0.0, -r * b * thd,

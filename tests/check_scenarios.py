@@ -41,6 +41,7 @@ from scipy.optimize import curve_fit
 # --------------------------------------------------------------------------------------------------
 PLANT_DEFAULTS = {
     "trolley_mass": 5.0, "payload_mass": 500.0, "winch_mass": 20.0, "winch_radius": 0.1,
+    "winch_inertia": 0.0,
     "cable_youngs_modulus": 20e9, "cable_density": 1000.0, "cable_radius": 0.002,
     "nominal_length": 5.0, "gravity": 9.81, "sway_damping": 1e-12, "modes": 2,
 }
@@ -104,6 +105,7 @@ class Crane:
     def __init__(self, plant: dict):
         p = plant
         self.m1, self.m2, self.mw = p["trolley_mass"], p["payload_mass"], p["winch_mass"]
+        self.jm = p["winch_inertia"]
         self.r, self.L, self.g = p["winch_radius"], p["nominal_length"], p["gravity"]
         self.area = math.pi * p["cable_radius"] ** 2
         self.mu = p["cable_density"] * self.area  # rho_c A [kg/m]
@@ -137,7 +139,7 @@ class Crane:
         # Trolley and the cable wound on the drum ride at x_a; the drum and its cable turn at
         # r phidot. Drum inertia mw r^2 / 2.
         m[0, 0] += self.m1 + self.mw + mu * (self.L - l)
-        m[1, 1] += r * r * (self.mw / 2 + mu * (self.L - l))
+        m[1, 1] += r * r * (self.mw / 2 + mu * (self.L - l)) + self.jm
 
         def jac(xi_arr):
             """Velocity Jacobians (horizontal, vertical) of material points at xi (rows)."""
@@ -432,10 +434,17 @@ def common_checks(run: Run, expected_status: str, log: Log):
     units = dict(COLUMN_UNITS)
     units.update({f"q_e{k}": "m" for k in range(1, n + 1)})
     units.update({f"qdot_e{k}": "m/s" for k in range(1, n + 1)})
+    closed = "controller" in run.toml
+    if closed:  # the trajectory and the passivity bookkeeping (docs/scenarios.md)
+        units.update({"rho_d_x": "m", "rho_d_y": "m", "rhodot_d_x": "m/s", "rhodot_d_y": "m/s",
+                      "supply": "J", "storage": "J", "effort_f": "N^2 s", "effort_tau": "N^2 m^2 s"})
     got = dict(zip(run.names, run.units))
     wrong = [f"{k} [{got.get(k)}] (want [{u}])" for k, u in units.items() if got.get(k) != u]
-    log.true("columns and units", not wrong and len(run.names) == len(units),
-             f"{len(run.names)} columns" + ("" if not wrong else f"; wrong/missing: {wrong}"))
+    # Open loop: exactly the documented columns; closed loop: those plus the law's own.
+    log.true("columns and units", not wrong and (closed or len(run.names) == len(units)) and
+             len(set(run.names)) == len(run.names),
+             f"{len(run.names)} columns" + ("" if not wrong else f"; wrong/missing: {wrong}") +
+             ("" if len(set(run.names)) == len(run.names) else "; duplicate names"))
     log.true("no NaN/inf in timeseries.csv", bool(np.isfinite(run.data).all()),
              f"{run.data.shape[0]} rows x {run.data.shape[1]} columns")
     log.true("samples == rows", sm["samples"] == len(run.t),
@@ -494,6 +503,17 @@ def common_checks(run: Run, expected_status: str, log: Log):
     p, pscale = run.crane.horizontal_momentum(run.q, run.qd)
     impulse = np.concatenate([[0.0], np.cumsum(0.5 * (run["f"][1:] + run["f"][:-1]) * np.diff(t))])
     ptol = integration_slack(run.steps, run.rtol) * max(np.max(pscale), np.max(np.abs(impulse))) + 1e-12
+    if closed:
+        ctl = run.toml["controller"]
+        if ctl.get("mode", "continuous") == "sampled":
+            # The held input jumps between rows: the trapezoid over rows does not integrate it.
+            log.info("horizontal momentum", "not checked: sampled input jumps between rows")
+            return None
+        # A feedback force is smooth but not piecewise linear: add the trapezoid rule's own error
+        # bound, T dt^2 max|f''| / 12, with f'' from second differences of the rows.
+        f = run["f"]
+        fpp = np.max(np.abs(np.diff(f, 2))) / dt ** 2 if len(f) > 2 else 0.0
+        ptol += (t[-1] - t[0]) * dt ** 2 * fpp / 12
     log.le("horizontal momentum p_x(t) - p_x(0) - int f dt, every row", np.max(np.abs(p - p[0] - impulse)),
            ptol, " kg m/s")
     return p, pscale, ptol
@@ -777,7 +797,7 @@ def check_axial_vibration(run: Run, log: Log):
 def m22_of(cr: Crane) -> float:
     """M22 at theta = 0, q_e = 0: r^2 (mw/2 + m2 + rho A L) (drum, payload and cable all move with
     r phidot)."""
-    return cr.r ** 2 * (cr.mw / 2 + cr.m2 + cr.mu * cr.L)
+    return cr.r ** 2 * (cr.mw / 2 + cr.m2 + cr.mu * cr.L) + cr.jm
 
 
 def check_hoisting(run: Run, log: Log):
@@ -944,6 +964,112 @@ def check_free_fall(run: Run, log: Log):
     log.le("final hoist length == L (drum empty)", run["hoist_length"][-1] - cr.L, 1e-9 * cr.L, " m")
 
 
+# --------------------------------------------------------------------------------------------------
+# Closed-loop scenarios (scenarios/thesis/): bounds that follow from the laws' definitions
+# --------------------------------------------------------------------------------------------------
+def gains2(value, default):
+    """A 2 x 2 gain of [controller] (2 numbers = diagonal, or 2 x 2) as its diagonal."""
+    if value is None:
+        return np.array(default, dtype=float)
+    a = np.array(value, dtype=float)
+    return np.diag(a) if a.ndim == 2 else a
+
+
+def filter_bound(t, e0, lam, drive):
+    """Bound on |e(t)| for e' = -lam e + w with |w| <= drive(t) nondecreasing: the solution is
+    e0 exp(-lam t) + int exp(-lam (t - s)) w(s) ds, so |e(t)| <= |e0| exp(-lam t) + drive(t) / lam
+    (1 - exp(-lam t))."""
+    return np.abs(e0) * np.exp(-lam * t) + drive / lam * (1.0 - np.exp(-lam * t))
+
+
+def check_filter(log, name, t, e, lam, w_abs, unit):
+    """e' = -lam e + w exactly (a definition of the law): every row within the bound above."""
+    # Between rows |w| can peak above its sampled values by up to its change over a row.
+    pad = np.concatenate([[0.0], np.abs(np.diff(w_abs))])
+    pad = np.maximum(pad, np.concatenate([pad[1:], [0.0]]))
+    drive = np.maximum.accumulate(w_abs + pad)
+    bound = filter_bound(t - t[0], e[0], lam, drive)
+    excess = np.abs(e) - bound
+    # Round-off and dense-output error of e itself (relative 1e-6 of its range).
+    tol = 1e-6 * max(np.max(np.abs(e)), 1e-12)
+    log.le(f"{name}: |e| <= |e0| exp(-lambda t) + max|w| / lambda, every row", np.max(excess), tol, f" {unit}")
+
+
+def rest_windows(run: Run):
+    """(t_start, t_end) of the trajectory's rest rows (rho_i == rho_f) after the first motion."""
+    rows = run.toml["trajectory"]["table"]
+    moved = False
+    out = []
+    for r in rows:
+        if r[2:4] != r[4:6]:
+            moved = True
+        elif moved:
+            out.append((float(r[0]), float(r[1])))
+    return out
+
+
+def check_sliding_mode(run: Run, log: Log):
+    """The law's tracking errors are the state minus the desired coordinates; Theorem 6 (8): phi
+    error -> 0 over the last rest on the rigid plant it is proven for. Measured, not asserted: the
+    rates and x_a, which Theorem 6 claims converge (docs/controllers.md: they do not while the
+    undamped sway persists, since xdot_a = -lambda_1 x_tilde - alpha theta + s_1)."""
+    ctl = run.toml["controller"]
+    t = run.t
+    continuous = ctl.get("mode", "continuous") == "continuous"
+    stretch = run.toml["trajectory"].get("stretch", "none" if run.crane.n == 0 else "static")
+    if continuous and stretch == "none":
+        xd = run["rho_d_x"]
+        phid = (run.crane.L - run["rho_d_y"]) / run.crane.r
+        log.le("qtilde_x_a == x_a - rho_d_x", np.max(np.abs(run["qtilde_x_a"] - (run["x_a"] - xd))), 1e-9, " m")
+        log.le("qtilde_phi == phi - (L - rho_d_y) / r",
+               np.max(np.abs(run["qtilde_phi"] - (run["phi"] - phid))), 1e-9 * run.crane.L / run.crane.r, " rad")
+    t0, t1 = rest_windows(run)[-1]
+    w0 = (t >= t0) & (t <= t0 + 0.5)
+    w1 = t >= t1 - 0.5
+    for name in ("qtilde_phi", "qtilde_x_a", "qtilde_dot_x_a", "qtilde_dot_phi", "theta"):
+        a0, a1 = np.max(np.abs(run[name][w0])), np.max(np.abs(run[name][w1]))
+        log.info(f"{name} over the last rest", f"{a0:.3e} in its first 0.5 s -> {a1:.3e} in its last 0.5 s")
+    if run.crane.n == 0 and continuous:
+        # Theorem 6 (8 in rho_a): phi_tilde -> 0. Over the 7 s rest, the (4.23) filter alone decays
+        # by exp(-28); halving is the loosest statement of convergence.
+        a0, a1 = np.max(np.abs(run["qtilde_phi"][w0])), np.max(np.abs(run["qtilde_phi"][w1]))
+        log.le("phi error decays over the last rest (Theorem 6): end <= start / 2", a1, 0.5 * a0, " rad")
+
+
+def check_mu_tip(run: Run, log: Log):
+    """s_mu = rho_tilde_mu_dot + Lambda rho_tilde_mu exactly (Sec. 3.3.2): the mu-tip error is a
+    first-order filter of s_mu, bounded by the run's own s_mu; and over the last rest the mu-tip rate
+    error does not grow (Theorem 4 says it tends to 0 under small sway; the run's sway is not small,
+    max |theta| is in the summary, so only non-growth is asserted and the decay is reported)."""
+    ctl = run.toml["controller"]
+    lam = gains2(ctl.get("lambda"), [1.0, 1.0])
+    t = run.t
+    for k, axis in enumerate("xy"):
+        check_filter(log, f"mu-tip error {axis}", t, run[f"rho_tilde_mu_{axis}"], lam[k],
+                     np.abs(run[f"s_mu_{axis}"]), "m")
+    t0, t1 = rest_windows(run)[-1]
+    w0 = (t >= t0) & (t <= t0 + 0.5)
+    w1 = t >= t1 - 0.5
+    for axis in "xy":
+        name = f"rho_tilde_mu_dot_{axis}"
+        a0, a1 = np.max(np.abs(run[name][w0])), np.max(np.abs(run[name][w1]))
+        log.info(f"{name} over the last rest", f"{a0:.3e} -> {a1:.3e} (ratio {a1 / a0:.3f})")
+        log.le(f"{name} does not grow over the last rest", a1, a0, " m/s")
+
+
+def check_pd(run: Run, log: Log):
+    """PD baselines (Fig. 3.6): the gains are the largest of scripts/pd_gain_search.py, whose
+    criterion is checked here: a run that finishes has no growing sway (max |theta| over the last
+    rest <= 2 x max |theta| before it). PD1 is unstable at every gain and ends early (its status)."""
+    t, th = run.t, np.abs(run["theta"])
+    t0 = rest_windows(run)[-1][0]
+    early = float(np.max(th[t < t0])) if np.any(t < t0) else 0.0
+    late = float(np.max(th[t >= t0])) if np.any(t >= t0) else float("nan")
+    log.info("sway before / in the last rest", f"{early:.4f} / {late:.4f} rad")
+    if run.summary["status"] == "finished":
+        log.le("no growing sway in the last rest (the gain search's criterion)", late, 2.0 * early, " rad")
+
+
 # stem -> (expected status, check). Each scenario in scenarios/ must be here.
 CHECKS = {
     "rigid_free_swing": ("finished", check_rigid_free_swing),
@@ -951,6 +1077,18 @@ CHECKS = {
     "axial_vibration": ("finished", check_axial_vibration),
     "hoisting": ("finished", check_hoisting),
     "free_fall": ("hoist_length_out_of_range", check_free_fall),
+    "mu_tip_3_4": ("finished", check_mu_tip),
+    "pd1_3_6": ("hoist_length_out_of_range", check_pd),
+    "pd2_3_6": ("finished", check_pd),
+    "pd3_3_6": ("finished", check_pd),
+    "asmc_qa_4_5": ("finished", check_sliding_mode),
+    "asmc_rho_a_4_5": ("finished", check_sliding_mode),
+    "asmc_boundary_4_5": ("finished", check_sliding_mode),
+    "asmc_qa_flexible": ("finished", check_sliding_mode),
+    "asmc_rho_a_flexible": ("finished", check_sliding_mode),
+    "asmc_boundary_flexible": ("finished", check_sliding_mode),
+    "quanser_5_1": ("finished", check_sliding_mode),
+    "quanser_5_2": ("finished", check_sliding_mode),
 }
 
 

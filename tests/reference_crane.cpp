@@ -101,6 +101,7 @@ ReferenceCrane::ReferenceCrane(const CraneParams& p, int quad_nodes)
       m1_(p.trolley_mass),
       m2_(p.payload_mass),
       mw_(p.winch_mass),
+      jm_(p.winch_inertia),
       r_(p.winch_radius),
       e_(p.cable_youngs_modulus),
       rho_(p.cable_density),
@@ -140,7 +141,7 @@ double ReferenceCrane::kinetic_energy(const Eigen::VectorXd& q, const Eigen::Vec
   t += 0.5 * m2_ * velocity(q, qdot, L_).squaredNorm();
   t += 0.5 * mu_ * r_ * phi * qdot(0) * qdot(0);
   t += 0.5 * mu_ * r_ * r_ * r_ * phi * qdot(1) * qdot(1);
-  t += 0.5 * (0.5 * mw_ * r_ * r_) * qdot(1) * qdot(1);
+  t += 0.5 * (0.5 * mw_ * r_ * r_ + jm_) * qdot(1) * qdot(1);
   t += 0.5 * (m1_ + mw_) * qdot(0) * qdot(0);
   return t;
 }
@@ -200,14 +201,14 @@ ReferenceCrane::MassDirectional ReferenceCrane::mass_matrix_directional(
   // Trolley + winch + wound cable (translation), drum disc + wound cable (rotation): "nodes" whose
   // Jacobian is a unit vector.
   const D1 m00 = (m1_ + mw_) + mu_ * r_ * phi;
-  const D1 m11 = 0.5 * mw_ * r_ * r_ + mu_ * r_ * r_ * r_ * phi;
+  const D1 m11 = 0.5 * mw_ * r_ * r_ + jm_ + mu_ * r_ * r_ * r_ * phi;
   out.m(0, 0) += val(m00);
   out.dm(0, 0) += der(m00);
   a(0) += (m1_ + mw_) + std::abs(mu_ * r_ * val(phi));
   b(0) += std::abs(der(m00));
   out.m(1, 1) += val(m11);
   out.dm(1, 1) += der(m11);
-  a(1) += 0.5 * mw_ * r_ * r_ + std::abs(mu_ * r_ * r_ * r_ * val(phi));
+  a(1) += 0.5 * mw_ * r_ * r_ + jm_ + std::abs(mu_ * r_ * r_ * r_ * val(phi));
   b(1) += std::abs(der(m11));
   for (int i = 0; i < n; ++i)
     for (int j = i; j < n; ++j) {

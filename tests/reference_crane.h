@@ -87,7 +87,7 @@ class ReferenceCrane {
 
  private:
   int n_;
-  double m1_, m2_, mw_, r_, e_, rho_, area_, L_, g_;
+  double m1_, m2_, mw_, jm_, r_, e_, rho_, area_, L_, g_;
   double mu_, ea_;
   Eigen::VectorXd xi_, w_;
 };

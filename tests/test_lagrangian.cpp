@@ -87,6 +87,7 @@ CraneParams heavy_cable(int modes) {
   CraneParams p = section_34(modes);
   p.cable_density = 8e6;
   p.payload_mass = 20.0;
+  p.winch_inertia = 0.7;  // a geared motor on the drum: exercised against the reference's T
   return p;
 }
 

@@ -16,6 +16,8 @@ struct CraneParams {
   double payload_mass = 500.0;          // m2 [kg]
   double winch_mass = 20.0;             // mw [kg]; drum inertia is mw r^2 / 2
   double winch_radius = 0.1;            // r [m]
+  double winch_inertia = 0.0;           // J_m [kg m^2]: motor rotor and gearbox inertia reflected
+                                        // to the drum axis, added to the disc's mw r^2 / 2
   double cable_youngs_modulus = 20e9;   // E [Pa]
   double cable_density = 1000.0;        // rho_c [kg/m^3]; 0 (massless cable) only with modes = 0
   double cable_radius = 0.002;          // r_c [m]; A = pi r_c^2
