@@ -10,7 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense)
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode arkode nvecserial sunmatrixdense sunlinsoldense)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
@@ -24,6 +24,7 @@ add_library(cranelab
   src/integrators/rk4.cpp
   src/integrators/dopri5.cpp
   src/integrators/cvode_integrator.cpp
+  src/integrators/arkode_integrator.cpp
   src/integrators/integrator_factory.cpp
   src/input_signal.cpp
   src/simulator.cpp
@@ -45,7 +46,7 @@ target_compile_features(cranelab PUBLIC cxx_std_20)
 target_compile_options(cranelab PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
 target_link_libraries(cranelab
   PUBLIC Eigen3::Eigen
-  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
+  PRIVATE SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           tomlplusplus::tomlplusplus fmt::fmt)
 if(CRANELAB_EIGEN_NAN_INIT)
   target_compile_definitions(cranelab PUBLIC EIGEN_INITIALIZE_MATRICES_BY_NAN)
@@ -57,6 +58,8 @@ add_executable(cranelab_cli ${CRANELAB_CLI_SOURCES})
 set_target_properties(cranelab_cli PROPERTIES OUTPUT_NAME cranelab)
 target_link_libraries(cranelab_cli PRIVATE cranelab CLI11::CLI11 fmt::fmt tomlplusplus::tomlplusplus)
 target_compile_options(cranelab_cli PRIVATE -Wall -Wextra -Wpedantic)
+# Where `cranelab analyze` finds scripts/plot_analysis.py when run from the build tree.
+target_compile_definitions(cranelab_cli PRIVATE CRANELAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(CRANELAB_BUILD_TESTS)
   enable_testing()

@@ -2,7 +2,8 @@
 //
 // For every scenario given on the command line:
 //   1. a reference run: dopri5 at rtol 1e-12, atol 1e-14, sampled at the scenario's interval;
-//   2. dopri5 and cvode at rtol/atol (default 1e-8/1e-10), and rk4 at a fixed step h = T/n chosen
+//   2. dopri5, cvode and arkode_dirk (ESDIRK tables ARK436L2SA, order 4, and ARK548L2SA, order 5)
+//      at rtol/atol (default 1e-8/1e-10), and rk4 at a fixed step h = T/n chosen
 //      as the largest step whose max payload position error is no larger than dopri5's (or the step
 //      given by --rk4-step);
 //   3. each of those twice: sampled at the scenario's output interval, and with the interval
@@ -22,6 +23,7 @@
 #include <iostream>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -361,6 +363,15 @@ void bench_scenario(const std::string& path, int repeats, double rk4_step, doubl
   cvode.integrator = IntegratorKind::kCvodeBdf;
   add("cvode", tol, cvode);
 
+  for (const auto& [table, table_name] :
+       {std::pair{cranelab::ArkodeDirkTable::kArk436L2SA, "ARK436L2SA"},
+        std::pair{cranelab::ArkodeDirkTable::kArk548L2SA, "ARK548L2SA"}}) {
+    SimulationOptions dirk = base;
+    dirk.integrator = IntegratorKind::kArkodeDirk;
+    dirk.integrator_options.arkode_table = table;
+    add("arkode_dirk", fmt::format("{}, {}", table_name, tol), dirk);
+  }
+
   std::cout << fmt::format("## {} (N = {}, {} s simulated, sampled every {} s)\n\n", sc.name, n,
                            t_end, dt_out);
   std::cout << fmt::format(
@@ -428,8 +439,8 @@ int main(int argc, char** argv) {
   app.add_option("--rk4-step", rk4_step,
                  "fixed RK4 step [s]; default: calibrated to dopri5's payload error")
       ->check(CLI::PositiveNumber);
-  app.add_option("--rtol", rtol, "relative tolerance of dopri5 and cvode")->check(CLI::Range(1e-14, 0.1));
-  app.add_option("--atol", atol, "absolute tolerance of dopri5 and cvode")->check(CLI::PositiveNumber);
+  app.add_option("--rtol", rtol, "relative tolerance of dopri5, cvode and arkode_dirk")->check(CLI::Range(1e-14, 0.1));
+  app.add_option("--atol", atol, "absolute tolerance of dopri5, cvode and arkode_dirk")->check(CLI::PositiveNumber);
   app.add_option("--csv", csv_path, "also write one CSV row per case to this file");
   app.add_option("--dump-reference", reference_dir,
                  "write DIR/<scenario>.reference.csv (t, payload_x, payload_y of the reference run)");

@@ -16,11 +16,30 @@
 
 namespace cranelab {
 
-enum class IntegratorKind { kRk4, kDopri5, kCvodeBdf };
+enum class IntegratorKind { kRk4, kDopri5, kCvodeBdf, kArkodeDirk };
 
-// "rk4", "dopri5", "cvode"; throws std::invalid_argument naming the allowed values otherwise.
+// "rk4", "dopri5", "cvode", "arkode_dirk"; throws std::invalid_argument naming the allowed values otherwise.
 IntegratorKind parse_integrator_kind(std::string_view name);
 std::string_view to_string(IntegratorKind kind);
+
+// Butcher tables of the "arkode_dirk" integrator (SUNDIALS 6.4 ARKStep, fully implicit): all
+// ESDIRK (explicit first stage, stage order 2), L-stable and stiffly accurate, with an embedded
+// method one order lower for the error estimate. Name: order of the propagated solution / of the
+// embedding, stages.
+enum class ArkodeDirkTable {
+  kArk436L2SA,   // ARKODE_ARK436L2SA_DIRK_6_3_4 (Kennedy & Carpenter 2003): order 4/3, 6 stages
+  kArk437L2SA,   // ARKODE_ARK437L2SA_DIRK_7_3_4 (Kennedy & Carpenter 2019): order 4/3, 7 stages
+  kArk548L2SA,   // ARKODE_ARK548L2SA_DIRK_8_4_5 (Kennedy & Carpenter 2003): order 5/4, 8 stages
+  kArk548L2SAb,  // ARKODE_ARK548L2SAb_DIRK_8_4_5 (Kennedy & Carpenter 2019): order 5/4, 8 stages
+};
+
+// Dense output of "arkode_dirk" (ARKODE's interpolation modules).
+enum class ArkodeInterpolant {
+  kHermite,   // Hermite on the last step's end values and derivatives (degree = method order - 1)
+  kLagrange,  // Lagrange through the last (degree + 1) step ends (degree = method order requested);
+              // measured: only 2nd-order dense output with SUNDIALS 6.4.1 (test_arkode), kept
+              // for comparison, not recommended
+};
 
 struct IntegratorOptions {
   double rtol = 1e-8;          // relative tolerance (adaptive methods), (0, 1)
@@ -31,6 +50,11 @@ struct IntegratorOptions {
   double min_step = 1e-14;     // a step below this (relative to |t|+1) is a step-size collapse
   long max_steps = 100000000;  // internal steps before giving up
   int cvode_max_order = 5;     // BDF order limit, 1..5
+  ArkodeDirkTable arkode_table = ArkodeDirkTable::kArk436L2SA;  // "arkode_dirk" method
+  ArkodeInterpolant arkode_interpolant = ArkodeInterpolant::kHermite;  // "arkode_dirk" dense output
+  // "arkode_dirk" only: step at exactly fixed_step with no error control (convergence studies);
+  // the tolerances still set the Newton iteration's stopping test.
+  bool arkode_fixed_step = false;
 };
 
 enum class StepStatus {

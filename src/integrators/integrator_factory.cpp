@@ -13,6 +13,10 @@
 #include "rk4.h"
 
 namespace cranelab {
+
+// arkode_integrator.cpp (the class is private to that file).
+std::unique_ptr<Integrator> make_arkode_dirk_integrator(const IntegratorOptions& options);
+
 namespace {
 
 struct KindName {
@@ -25,6 +29,7 @@ constexpr KindName kKindNames[] = {
     {IntegratorKind::kRk4, "rk4"},
     {IntegratorKind::kDopri5, "dopri5"},
     {IntegratorKind::kCvodeBdf, "cvode"},
+    {IntegratorKind::kArkodeDirk, "arkode_dirk"},
 };
 
 std::string allowed_names() {
@@ -64,6 +69,21 @@ void validate(const IntegratorOptions& o) {
     throw_out_of_range("cvode_max_order", std::to_string(o.cvode_max_order),
                        "1..5 (BDF is unstable above 5)");
   }
+  switch (o.arkode_table) {
+    case ArkodeDirkTable::kArk436L2SA:
+    case ArkodeDirkTable::kArk437L2SA:
+    case ArkodeDirkTable::kArk548L2SA:
+    case ArkodeDirkTable::kArk548L2SAb:
+      break;
+    default:
+      throw_out_of_range("arkode_table", std::to_string(static_cast<int>(o.arkode_table)),
+                         "the ArkodeDirkTable values");
+  }
+  if (o.arkode_interpolant != ArkodeInterpolant::kHermite &&
+      o.arkode_interpolant != ArkodeInterpolant::kLagrange) {
+    throw_out_of_range("arkode_interpolant", std::to_string(static_cast<int>(o.arkode_interpolant)),
+                       "kHermite, kLagrange");
+  }
 }
 
 }  // namespace
@@ -93,6 +113,8 @@ std::unique_ptr<Integrator> make_integrator(IntegratorKind kind, const Integrato
       return std::make_unique<Dopri5Integrator>(options);
     case IntegratorKind::kCvodeBdf:
       return std::make_unique<CvodeIntegrator>(options);
+    case IntegratorKind::kArkodeDirk:
+      return make_arkode_dirk_integrator(options);
   }
   throw std::invalid_argument("make_integrator: unknown IntegratorKind " +
                               std::to_string(static_cast<int>(kind)));
