@@ -52,11 +52,12 @@ class PayloadJacobians {
   Eigen::Matrix2d rigid_rate(const VectorRef& q, const VectorRef& qdot) const {
     return rigid_jacobian_rate(radius_, q(2), qdot(2));
   }
-  // mu J_flex at q = [x_a, phi, theta, q_e] (size 3 + N). No heap allocation.
+  // q, qdot = [x_a, phi, theta, q_e] of size 3 + modes() (asserted). No heap allocation.
+  // mu J_flex at q:
   //   kConsistent: mu [[-c P_l, -s Psi_l], [-s P_l, c Psi_l]],  P_l = L - r phi + Psi_l q_e;
   //   kPrinted:    first column [c, s] (r phi - mu (L + Psi_l q_e)), second as kConsistent.
   void scaled_flex(const VectorRef& q, double mu, FlexJacobianForm form, FlexJacobian& out) const;
-  // d(mu J_flex)/dt along qdot. No heap allocation.
+  // d(mu J_flex)/dt along qdot.
   void scaled_flex_rate(const VectorRef& q, const VectorRef& qdot, double mu, FlexJacobianForm form,
                         FlexJacobian& out) const;
   // (3.6): J_rigid etadot + mu J_flex qbar_e_dot. mu = 1 with kConsistent is the payload velocity
@@ -67,7 +68,6 @@ class PayloadJacobians {
  private:
   double radius_ = 0.0, length_ = 0.0;
   Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxModes> psi_tip_;
-  void check_size(const VectorRef& v, const char* what) const;
 };
 
 }  // namespace cranelab

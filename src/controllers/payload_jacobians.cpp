@@ -1,0 +1,88 @@
+#include "cranelab/controllers/payload_jacobians.h"
+
+#include <cassert>
+#include <cmath>
+
+#include "cranelab/ritz_basis.h"
+
+namespace cranelab {
+
+Eigen::Matrix2d rigid_jacobian(double winch_radius, double theta) {
+  Eigen::Matrix2d j;
+  j << 1.0, winch_radius * std::sin(theta), 0.0, -winch_radius * std::cos(theta);
+  return j;
+}
+
+Eigen::Matrix2d rigid_jacobian_rate(double winch_radius, double theta, double theta_dot) {
+  Eigen::Matrix2d j;
+  j << 0.0, winch_radius * std::cos(theta) * theta_dot, 0.0,
+      winch_radius * std::sin(theta) * theta_dot;
+  return j;
+}
+
+Eigen::Matrix2d rigid_jacobian_inverse(double winch_radius, double theta) {
+  const double c = std::cos(theta);
+  Eigen::Matrix2d j;
+  j << 1.0, std::tan(theta), 0.0, -1.0 / (winch_radius * c);
+  return j;
+}
+
+PayloadJacobians::PayloadJacobians(const CraneParams& params)
+    : radius_(params.winch_radius), length_(params.nominal_length) {
+  params.validate();
+  psi_tip_ = RitzBasis(params.modes).psi_tip();
+}
+
+double PayloadJacobians::tip_stretch(const VectorRef& q) const {
+  assert(q.size() == 3 + modes());
+  return modes() == 0 ? 0.0 : psi_tip_.dot(q.tail(modes()));
+}
+
+void PayloadJacobians::scaled_flex(const VectorRef& q, double mu, FlexJacobianForm form,
+                                   FlexJacobian& out) const {
+  assert(q.size() == 3 + modes());
+  const int n = modes();
+  const double s = std::sin(q(2)), c = std::cos(q(2));
+  const double stretch = tip_stretch(q);
+  // First column: the payload's sway lever arm r phi - (L + Psi_l q_e) = -P_l, scaled.
+  const double arm = form == FlexJacobianForm::kConsistent
+                         ? mu * (radius_ * q(1) - length_ - stretch)
+                         : radius_ * q(1) - mu * (length_ + stretch);  // mu (r phi / mu - ...)
+  out.resize(2, 1 + n);
+  out(0, 0) = c * arm;
+  out(1, 0) = s * arm;
+  out.block(0, 1, 1, n) = -mu * s * psi_tip_;
+  out.block(1, 1, 1, n) = mu * c * psi_tip_;
+}
+
+void PayloadJacobians::scaled_flex_rate(const VectorRef& q, const VectorRef& qdot, double mu,
+                                        FlexJacobianForm form, FlexJacobian& out) const {
+  assert(q.size() == 3 + modes() && qdot.size() == q.size());
+  const int n = modes();
+  const double s = std::sin(q(2)), c = std::cos(q(2)), thd = qdot(2);
+  const double stretch = tip_stretch(q);
+  const double stretch_dot = n == 0 ? 0.0 : psi_tip_.dot(qdot.tail(n));
+  double arm, arm_dot;
+  if (form == FlexJacobianForm::kConsistent) {
+    arm = mu * (radius_ * q(1) - length_ - stretch);
+    arm_dot = mu * (radius_ * qdot(1) - stretch_dot);
+  } else {
+    arm = radius_ * q(1) - mu * (length_ + stretch);
+    arm_dot = radius_ * qdot(1) - mu * stretch_dot;
+  }
+  out.resize(2, 1 + n);
+  out(0, 0) = -s * thd * arm + c * arm_dot;
+  out(1, 0) = c * thd * arm + s * arm_dot;
+  out.block(0, 1, 1, n) = -mu * c * thd * psi_tip_;
+  out.block(1, 1, 1, n) = -mu * s * thd * psi_tip_;
+}
+
+Eigen::Vector2d PayloadJacobians::mu_tip_rate(const VectorRef& q, const VectorRef& qdot, double mu,
+                                              FlexJacobianForm form) const {
+  assert(qdot.size() == 3 + modes());
+  FlexJacobian jf;
+  scaled_flex(q, mu, form, jf);
+  return rigid(q) * qdot.head<2>() + jf * qdot.tail(1 + modes());
+}
+
+}  // namespace cranelab
