@@ -2,6 +2,7 @@
 // "cranelab: error: <message>" and exits with kExitBadInput).
 #pragma once
 
+#include <limits>
 #include <string>
 
 namespace cranelab::app {
@@ -22,7 +23,24 @@ struct ModelArgs {
   std::string input;  // "f,tau"; empty means 0,0
 };
 
+// `analyze mass-bounds|modes|mu SCENARIO` (analyze_command.cpp, docs/analysis.md).
+struct AnalyzeArgs {
+  std::string command;      // "mass-bounds", "modes", "mu"
+  std::string scenario;
+  std::string output_dir;   // empty: out/analysis/<scenario stem>/<command>
+  bool json = false;        // print one JSON object instead of the table
+  bool no_plots = false;    // do not run scripts/plot_analysis.py
+  int theta_points = 0, phi_points = 0;  // mass-bounds grid (0: defaults 181 x 101)
+  double length = std::numeric_limits<double>::quiet_NaN();  // modes: free length l [m] (NaN: L)
+  double margin = -1.0;     // mu: mu_recommended = mu_max - margin (< 0: 0.05)
+  int mu_points = 0, length_points = 0;  // mu: scan sizes (0: defaults 41, 5)
+  double min_length = -1.0;             // mu: shortest hanging length [m] (<= 0: 0.2 L)
+  double damping_ratio = -1.0;          // mu: replace D_ee by modal damping zeta (< 0: the plant's)
+  bool no_gravity_compensation = false; // mu: linearise the plain plant (its free winch is unstable)
+};
+
 int run_simulate(const SimulateArgs& args);  // main.cpp
+int run_analyze(const AnalyzeArgs& args);    // analyze_command.cpp
 int run_model(const ModelArgs& args);        // model_command.cpp
 
 }  // namespace cranelab::app

@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
@@ -20,11 +22,7 @@ namespace cranelab::app {
 int run_simulate(const SimulateArgs& args) {
   // Everything that can reject the input happens before the first file is written.
   const Scenario scenario = load_scenario(args.scenario);
-  const CraneModel model(scenario.plant);
-  Eigen::VectorXd q0, qdot0;
-  initial_state(scenario, model, q0, qdot0);
-  const Simulator simulator(model, scenario.input, scenario.simulation);
-  const SimulationResult result = simulator.run(q0, qdot0);
+  const SimulationResult result = simulate_scenario(scenario);
 
   const std::filesystem::path dir = args.output_dir.empty()
                                         ? std::filesystem::path(scenario.output.directory)
@@ -79,6 +77,43 @@ int main(int argc, char** argv) {
       ->required();
   model->add_option("--input", model_args.input, "f [N],tau [N m] (default 0,0)");
 
+  // analyze: one subcommand per analysis, sharing the options.
+  AnalyzeArgs an_args;
+  CLI::App* analyze = app.add_subcommand(
+      "analyze",
+      "Design computations of the thesis on a scenario's [plant]: mass-bounds (Figs. 4.1, 4.3), "
+      "modes (equilibrium, linearisation, frequencies), mu (positive realness of the mu-tip map). "
+      "Each prints a table (or --json), writes CSV, results.json and PNG plots (docs/analysis.md).");
+  analyze->require_subcommand(1);
+  std::vector<CLI::App*> analyses;
+  for (const char* name : {"mass-bounds", "modes", "mu"}) {
+    CLI::App* a = analyze->add_subcommand(name, name == std::string("mass-bounds")
+                                                    ? "Bounds on M_bar and its derivatives; the delta constants"
+                                                : name == std::string("modes")
+                                                    ? "Hanging equilibrium, linearisation, natural frequencies"
+                                                    : "Largest mu for which the mu-tip map is positive real");
+    a->add_option("scenario", an_args.scenario, "Scenario file whose [plant] is used")->required();
+    a->add_option("-o,--output", an_args.output_dir, "Output directory (default out/analysis/<stem>/<command>)");
+    a->add_flag("--json", an_args.json, "Print the results as one JSON object");
+    a->add_flag("--no-plots", an_args.no_plots, "Do not render PNG plots");
+    if (a->get_name() == "mass-bounds") {
+      a->add_option("--theta-points", an_args.theta_points, "Grid points in theta (default 181)");
+      a->add_option("--phi-points", an_args.phi_points, "Grid points in phi (default 101)");
+    } else if (a->get_name() == "modes") {
+      a->add_option("--length", an_args.length, "Free length l [m] of the hanging equilibrium (default L)");
+    } else {
+      a->add_option("--margin", an_args.margin, "mu_recommended = mu_max - margin (default 0.05)");
+      a->add_option("--mu-points", an_args.mu_points, "mu grid points on [0, 1] (default 41)");
+      a->add_option("--length-points", an_args.length_points, "Hanging points over the hoist range (default 5)");
+      a->add_option("--min-length", an_args.min_length, "Shortest hanging length [m] (default 0.2 L)");
+      a->add_option("--damping-ratio", an_args.damping_ratio,
+                    "Replace D_ee by modal damping with this ratio (e.g. when the given D_ee is indefinite)");
+      a->add_flag("--no-gravity-compensation", an_args.no_gravity_compensation,
+                  "Linearise the plain plant instead of the plant with the gravity feedforward");
+    }
+    analyses.push_back(a);
+  }
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -89,6 +124,11 @@ int main(int argc, char** argv) {
 
   try {
     if (simulate->parsed()) return run_simulate(sim_args);
+    if (analyze->parsed()) {
+      for (CLI::App* a : analyses)
+        if (a->parsed()) an_args.command = a->get_name();
+      return run_analyze(an_args);
+    }
     return run_model(model_args);
   } catch (const std::exception& e) {
     fmt::print(stderr, "cranelab: error: {}\n", e.what());
