@@ -6,6 +6,10 @@ add_executable(bench_dynamics bench_dynamics.cpp)
 target_link_libraries(bench_dynamics PRIVATE cranelab benchmark::benchmark fmt::fmt)
 target_compile_options(bench_dynamics PRIVATE -Wall -Wextra -Wpedantic)
 
+add_executable(bench_controllers bench_controllers.cpp)
+target_link_libraries(bench_controllers PRIVATE cranelab benchmark::benchmark fmt::fmt)
+target_compile_options(bench_controllers PRIVATE -Wall -Wextra -Wpedantic)
+
 add_executable(whole_run whole_run.cpp)
 target_link_libraries(whole_run PRIVATE cranelab fmt::fmt CLI11::CLI11)
 target_compile_options(whole_run PRIVATE -Wall -Wextra -Wpedantic)
@@ -16,5 +20,7 @@ if(CRANELAB_BUILD_TESTS)
            COMMAND bench_dynamics --benchmark_min_time=0.0001 --benchmark_repetitions=1)
   add_test(NAME whole_run_smoke
            COMMAND whole_run --repeats 1 --rk4-step 0.01 ${PROJECT_SOURCE_DIR}/scenarios/rigid_free_swing.toml)
-  set_tests_properties(bench_dynamics_smoke whole_run_smoke PROPERTIES LABELS bench)
+  add_test(NAME bench_controllers_smoke
+           COMMAND bench_controllers ${PROJECT_SOURCE_DIR} --benchmark_min_time=0.0001)
+  set_tests_properties(bench_dynamics_smoke whole_run_smoke bench_controllers_smoke PROPERTIES LABELS bench)
 endif()

@@ -21,7 +21,8 @@ set_tests_properties(cli_test PROPERTIES TIMEOUT 300 ENVIRONMENT PYTHON=/usr/bin
 
 # Physical checks of every scenario (tests/check_scenarios.py): one test per scenarios/*.toml; a
 # scenario without a registered check fails. Re-globbed at build time, so a new scenario is tested.
-file(GLOB CRANELAB_SCENARIOS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/*.toml)
+file(GLOB CRANELAB_SCENARIOS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scenarios/*.toml
+     ${PROJECT_SOURCE_DIR}/scenarios/thesis/*.toml)
 foreach(scenario ${CRANELAB_SCENARIOS})
   get_filename_component(stem ${scenario} NAME_WLE)
   add_test(NAME scenario_${stem}
@@ -45,3 +46,13 @@ foreach(test_source ${CRANELAB_LAW_TESTS})
   get_filename_component(test_name ${test_source} NAME_WE)
   cranelab_add_test(${test_name} ${test_source})
 endforeach()
+cranelab_add_test(test_arkode test_arkode.cpp)
+
+# The demo's figure scripts on synthetic runs (a fake CLI): every thesis figure and the index.
+add_test(NAME plot_scripts COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_scripts.py)
+set_tests_properties(plot_scripts PROPERTIES TIMEOUT 900)
+
+# `cranelab analyze` end to end: each command with --json, its keys and files, bad input.
+add_test(NAME analyze_cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/analysis/analyze_cli_test.sh
+         $<TARGET_FILE:cranelab_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(analyze_cli_test PROPERTIES TIMEOUT 600 ENVIRONMENT PYTHON=/usr/bin/python3)
