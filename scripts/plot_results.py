@@ -7,8 +7,12 @@
 Every directory under OUT_DIR that holds timeseries.csv and summary.json (as written by
 `cranelab simulate ... -o DIR`) is a run. For each run the figures go next to its files
 (DIR/fig_*.png): payload trajectory, states, payload position and velocity, inputs and hoist length,
-cable tensions, energy balance. OUT_DIR/index.html lists every run with its status, final time and
-figures, after a table of the summaries.
+cable tensions, energy balance; closed-loop runs also get a tracking figure. If OUT_DIR/thesis/ holds
+the runs of scenarios/thesis/*.toml, scripts/plot_thesis.py draws the thesis' figures from them
+(OUT_DIR/thesis/figures/). OUT_DIR/index.html lists the thesis figures (number, caption, runs used,
+in thesis order), a table of the summaries (with tracking metrics for closed-loop runs), and every
+run with its status, final time and figures. --table prints the summary tables (one line per run,
+then one per closed-loop run with its metrics), for a terminal of 120 columns.
 """
 from __future__ import annotations
 
@@ -16,7 +20,6 @@ import argparse
 import csv
 import html
 import json
-import math
 import os
 import sys
 from pathlib import Path
@@ -63,7 +66,6 @@ class RunData:
 
     @property
     def title_suffix(self):
-        s = self.summary
         end = "" if self.status == "finished" else f", ended early: {self.status}"
         return f"{self.name} (N = {self.modes}{end})"
 
@@ -217,8 +219,35 @@ def fig_energy(run: RunData, path: Path):
     plt.close(fig)
 
 
+def fig_tracking(run: RunData, path: Path):
+    """Closed-loop runs: desired and actual payload position, and the error, on both axes."""
+    if "rho_d_x" not in run.col:
+        return False  # open loop: no reference
+    t = run["t"]
+    fig, axes = plt.subplots(2, 2, figsize=(11, 5.8), sharex=True)
+    for k, a in enumerate("xy"):
+        des, act = run[f"rho_d_{a}"], run[f"payload_{a}"]
+        axes[0, k].plot(t, des, color="k", ls="--", lw=1.1, label=f"desired rho_d,{a}")
+        axes[0, k].plot(t, act, lw=1.1, label=f"payload {a}")
+        axes[0, k].set_ylabel(run.label(f"payload_{a}", f"payload {a}{' (down)' if a == 'y' else ''}"))
+        axes[0, k].set_title(f"{a}-axis")
+        axes[1, k].plot(t, act - des, lw=1.1, color="tab:red")
+        axes[1, k].axhline(0.0, color="0.3", lw=0.6)
+        axes[1, k].set_ylabel(f"error {a} - rho_d,{a} [{run.units.get(f'payload_{a}', '')}]")
+        axes[1, k].set_xlabel(run.label("t", "time t"))
+        axes[0, k].legend(loc="best")
+        for ax in axes[:, k]:
+            mark_end(ax, run)
+    law = run.summary.get("controller", {}).get("law", "?")
+    fig.suptitle(f"Payload tracking ({law}): {run.title_suffix}")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 FIGURES = [
     ("fig_trajectory.png", "payload trajectory", fig_trajectory),
+    ("fig_tracking.png", "payload tracking (closed loop)", fig_tracking),
     ("fig_states.png", "states vs time", fig_states),
     ("fig_payload.png", "payload position and velocity", fig_payload),
     ("fig_inputs.png", "inputs and hoist length", fig_inputs),
@@ -242,7 +271,65 @@ def summary_row(run: RunData):
     }
 
 
-def print_table(runs, stream=sys.stdout):
+# Closed-loop metrics (summary.json "metrics"): key, table header (two lines), html header, format.
+METRICS = [
+    ("rms_position_error_x", ("rms e_x", "[m]"), "RMS position error x [m]", "{:.3g}"),
+    ("rms_position_error_y", ("rms e_y", "[m]"), "RMS position error y [m]", "{:.3g}"),
+    ("max_abs_theta", ("max|theta|", "[rad]"), "max |theta| [rad]", "{:.3g}"),
+    ("residual_sway", ("res. sway", "[rad]"), "residual sway max |theta| after motion [rad]", "{:.3g}"),
+    ("peak_abs_f", ("peak|f|", "[N]"), "peak |f| [N]", "{:.4g}"),
+    ("peak_abs_tau", ("peak|tau|", "[N m]"), "peak |tau| [N m]", "{:.4g}"),
+]
+# Only in the html table (the terminal has no room).
+METRICS_HTML = [
+    ("max_position_error_x", "max |e_x| [m]", "{:.3g}"),
+    ("max_position_error_y", "max |e_y| [m]", "{:.3g}"),
+    ("rms_velocity_error_x", "RMS velocity error x [m/s]", "{:.3g}"),
+    ("rms_velocity_error_y", "RMS velocity error y [m/s]", "{:.3g}"),
+    ("passivity_margin", "passivity margin int y'w + V(0) (&ge; 0)", "{:.3g}"),
+    ("dissipation_margin", "dissipation margin (&ge; 0)", "{:.3g}"),
+]
+
+
+def metric_text(run: RunData, key, fmt):
+    v = run.summary.get("metrics", {}).get(key)
+    if v is None:
+        return "-"
+    try:
+        return fmt.format(float(v))
+    except (TypeError, ValueError):
+        return str(v)
+
+
+def closed_loop(run: RunData):
+    return "controller" in run.summary
+
+
+def law_of(run: RunData):
+    return str(run.summary.get("controller", {}).get("law", "?"))
+
+
+def print_metrics_table(runs, stream=None):
+    stream = stream or sys.stdout
+    closed = [r for r in runs if closed_loop(r)]
+    if not closed:
+        return
+    heads = [["scenario", "law"] + [h[0] for _, h, _, _ in METRICS] + ["status"],
+             ["", ""] + [h[1] for _, h, _, _ in METRICS] + [""]]
+    rows = [[r.name, law_of(r)] + [metric_text(r, k, f) for k, _, _, f in METRICS] + [r.status]
+            for r in closed]
+    # status last, left-aligned: a long early-end status only lengthens its own line
+    cells = heads + rows
+    widths = [max(len(c[i]) for c in cells) for i in range(len(cells[0]))]
+    for j, line in enumerate(cells):
+        print("  ".join(c.ljust(w) if i < 2 or i == len(line) - 1 else c.rjust(w)
+                        for i, (c, w) in enumerate(zip(line, widths))).rstrip(), file=stream)
+        if j == 1:
+            print("  ".join("-" * w for w in widths), file=stream)
+
+
+def print_table(runs, stream=None):
+    stream = stream or sys.stdout
     rows = [summary_row(r) for r in runs]
     cols = [("scenario", "scenario", "{}"), ("status", "status", "{}"),
             ("final_time", "final time [s]", "{:.6g}"), ("steps", "steps", "{}"),
@@ -255,9 +342,67 @@ def print_table(runs, stream=sys.stdout):
                         enumerate(zip(line, widths))), file=stream)
         if j == 0:
             print("  ".join("-" * w for w in widths), file=stream)
+    if any(closed_loop(r) for r in runs):
+        print("\nClosed-loop runs: tracking error e = payload - rho_d (RMS over the run), sway, "
+              "peak inputs", file=stream)
+        print_metrics_table(runs, stream)
 
 
-def write_index(out_dir: Path, runs, figures):
+def anchor(out_dir: Path, run_dir: Path):
+    rel = os.path.relpath(run_dir, out_dir)
+    return "run-" + "".join(c if c.isalnum() or c in "-_" else "-" for c in rel)
+
+
+THESIS_SECTIONS = {
+    ("3", "thesis"): "Section 3.4: &mu;-tip control (3.18) and PD control, flexible cable (N = 2)",
+    ("4", "thesis"): "Section 4.5: adaptive sliding-mode control (4.21), (4.43), (4.46), rigid cable",
+    ("4", "flexible"): "Beyond the thesis: the Section 4.5 laws on the flexible plant "
+                       "(not in the thesis)",
+    ("5", "thesis"): "Section 5.3: the laws (5.1) and (5.2) of the experiments, simulated on a model "
+                     "of the Quanser rig (the thesis shows measurements)",
+}
+
+
+def thesis_section_html(out_dir: Path, entries, run_anchor):
+    esc = html.escape
+    parts = ["<h2 id=\"thesis\">Thesis figures</h2>"]
+    if entries is None:
+        parts.append(f"<p>No thesis runs under <code>{esc(str(out_dir / 'thesis'))}</code> (they are "
+                     "made by scripts/run_demo.sh from scenarios/thesis/*.toml).</p>")
+        return parts
+    drawn = sum(1 for e in entries if e["file"])
+    parts.append(f"<p>{drawn} of {len(entries)} figure(s) drawn by scripts/plot_thesis.py, in thesis "
+                 "order, each with the thesis' caption and the runs it uses. List: "
+                 "<a href=\"thesis/figures/figures.md\">figures.md</a>, "
+                 "<a href=\"thesis/figures/figures.json\">figures.json</a>.</p>")
+    section = None
+    for e in entries:
+        key = (e["figure"].split(".")[0], e["variant"])
+        if key != section:
+            if section is not None:
+                parts.append("</div>")
+            section = key
+            parts.append(f"<h3>{THESIS_SECTIONS.get(key, esc(' '.join(key)))}</h3><div class=figs>")
+        label = f"Fig. {e['figure']}" + (" (flexible plant, not in the thesis)"
+                                         if e["variant"] == "flexible" else "")
+        runs = ", ".join(
+            (f"<a href=\"#{run_anchor[r['dir']]}\">{esc(r['stem'])}</a>" if r["dir"] in run_anchor
+             else esc(r["stem"])) + ("" if r["status"] == "finished"
+                                     else f" <span class=early>({esc(r['status'])})</span>")
+            for r in e["runs"]) or "none"
+        notes = "".join(f"<br><small>{esc(n)}</small>" for n in e["notes"])
+        body = (f"<img src=\"{esc(e['file'])}\" alt=\"{esc(label)}\">" if e["file"] else
+                f"<p class=early>not drawn: {esc(e['skipped'] or '')}</p>")
+        parts.append(f"<figure id=\"fig-{esc(e['figure'].replace('.', '-'))}"
+                     f"{'-' + e['variant'] if e['variant'] != 'thesis' else ''}\">{body}"
+                     f"<figcaption><b>{esc(label)}</b>: {esc(e['caption'])}<br>runs: {runs}{notes}"
+                     "</figcaption></figure>")
+    if section is not None:
+        parts.append("</div>")
+    return parts
+
+
+def write_index(out_dir: Path, runs, figures, thesis_entries=None):
     esc = html.escape
     parts = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">",
              "<title>cranelab demo results</title>",
@@ -268,27 +413,49 @@ def write_index(out_dir: Path, runs, figures):
              ".figs{display:grid;grid-template-columns:repeat(auto-fill,minmax(520px,1fr));gap:8px}"
              "</style></head><body>",
              "<h1>cranelab demo results</h1>",
-             f"<p>{len(runs)} run(s) under <code>{esc(str(out_dir))}</code>. Energy residual: "
+             f"<p>{len(runs)} run(s) under <code>{esc(str(out_dir))}</code>. "
+             "<a href=\"#thesis\">Thesis figures</a>, <a href=\"#summary\">summary</a>, "
+             "then every run. Energy residual: "
              "E(T) - E(0) - W_in + W_diss from summary.json; max |residual| over all rows from "
              "timeseries.csv.</p>",
-             "<h2>Summary</h2>", "<table><tr><th>scenario</th><th>status</th><th>final time [s]</th>"
+             "<h2 id=\"summary\">Summary</h2>", "<table><tr><th>scenario</th><th>status</th><th>final time [s]</th>"
              "<th>steps</th><th>rhs evaluations</th><th>wall time [s]</th>"
              "<th>energy residual [J]</th><th>max |residual| [J]</th></tr>"]
+    run_anchor = {os.path.relpath(run.dir, out_dir): anchor(out_dir, run.dir) for run in runs}
+    thesis = thesis_section_html(out_dir, thesis_entries, run_anchor)
+    parts[parts.index("<h2 id=\"summary\">Summary</h2>"):0] = thesis
     for run in runs:
         r = summary_row(run)
         cls = "" if r["status"] == "finished" else " class=\"early\""
         parts.append(
-            f"<tr><td><a href=\"#{esc(run.name)}\">{esc(r['scenario'])}</a></td>"
+            f"<tr><td><a href=\"#{anchor(out_dir, run.dir)}\">{esc(r['scenario'])}</a></td>"
             f"<td{cls}>{esc(r['status'])}</td><td class=n>{r['final_time']:.6g}</td>"
             f"<td class=n>{r['steps']}</td><td class=n>{r['rhs']}</td>"
             f"<td class=n>{r['wall_time']:.3g}</td><td class=n>{r['residual']:.3g}</td>"
             f"<td class=n>{r['max_residual']:.3g}</td></tr>")
     parts.append("</table>")
+    closed = [run for run in runs if closed_loop(run)]
+    if closed:
+        parts.append("<h3>Closed-loop runs</h3><p>Tracking error e = payload - rho_d (RMS: "
+                     "time-weighted over the run); margins of the law's passivity theorem where it "
+                     "has one.</p><table><tr><th>scenario</th><th>law</th><th>status</th>"
+                     + "".join(f"<th>{esc(h)}</th>" for _, _, h, _ in METRICS)
+                     + "".join(f"<th>{h}</th>" for _, h, _ in METRICS_HTML) + "</tr>")
+        for run in closed:
+            cls = "" if run.status == "finished" else " class=\"early\""
+            parts.append(
+                f"<tr><td><a href=\"#{anchor(out_dir, run.dir)}\">{esc(run.name)}</a></td>"
+                f"<td>{esc(law_of(run))}</td><td{cls}>{esc(run.status)}</td>"
+                + "".join(f"<td class=n>{metric_text(run, k, f)}</td>" for k, _, _, f in METRICS)
+                + "".join(f"<td class=n>{metric_text(run, k, f)}</td>" for k, _, f in METRICS_HTML)
+                + "</tr>")
+        parts.append("</table>")
     for run in runs:
         s = run.summary
         rel = os.path.relpath(run.dir, out_dir)
         cls = "" if run.status == "finished" else " class=\"early\""
-        parts.append(f"<h2 id=\"{esc(run.name)}\">{esc(run.name)}</h2>")
+        title = run.name if rel == run.name else f"{run.name} ({rel})"
+        parts.append(f"<h2 id=\"{anchor(out_dir, run.dir)}\">{esc(title)}</h2>")
         if s.get("description"):
             parts.append(f"<p>{esc(s['description'])}</p>")
         parts.append(
@@ -298,6 +465,11 @@ def write_index(out_dir: Path, runs, figures):
             f"{s.get('steps', '')} steps, {s.get('samples', '')} samples, N = {run.modes}. "
             f"Files: <a href=\"{esc(rel)}/summary.json\">summary.json</a>, "
             f"<a href=\"{esc(rel)}/timeseries.csv\">timeseries.csv</a></p>")
+        if closed_loop(run):
+            c = s["controller"]
+            parts.append(f"<p>Controller: <b>{esc(law_of(run))}</b>, {esc(str(c.get('mode', '')))}, "
+                         f"sensing {esc(str(c.get('sensing', '')))}, stretch "
+                         f"{esc(str(c.get('stretch', '')))}.</p>")
         parts.append("<div class=figs>")
         for fname, caption in figures.get(run.dir, []):
             parts.append(f"<figure><img src=\"{esc(rel)}/{esc(fname)}\" alt=\"{esc(caption)} "
@@ -310,7 +482,9 @@ def write_index(out_dir: Path, runs, figures):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("out_dir", type=Path)
-    ap.add_argument("--table", action="store_true", help="only print the summary table")
+    ap.add_argument("--table", action="store_true", help="only print the summary tables")
+    ap.add_argument("--no-thesis", action="store_true",
+                    help="do not draw the thesis figures (OUT_DIR/thesis/figures)")
     a = ap.parse_args(argv)
     if not a.out_dir.is_dir():
         print(f"plot_results: {a.out_dir} is not a directory", file=sys.stderr)
@@ -331,15 +505,28 @@ def main(argv=None):
         figures[run.dir] = []
         for fname, caption, draw in FIGURES:
             try:
-                draw(run, run.dir / fname)
+                if draw(run, run.dir / fname) is False:
+                    (run.dir / fname).unlink(missing_ok=True)  # not applicable to this run
+                    continue
                 figures[run.dir].append((fname, caption))
             except Exception as e:  # one bad figure must not hide the others
                 print(f"plot_results: {run.name}: {caption}: {type(e).__name__}: {e}",
                       file=sys.stderr)
                 failed += 1
-    write_index(a.out_dir, runs, figures)
-    print(f"plot_results: {len(runs)} run(s), {sum(len(v) for v in figures.values())} figure(s), "
-          f"{a.out_dir / 'index.html'}")
+    thesis_entries = None
+    if (a.out_dir / "thesis").is_dir() and not a.no_thesis:
+        try:
+            import plot_thesis  # same directory as this script
+            thesis_entries = plot_thesis.make_figures(a.out_dir)
+        except Exception as e:  # the per-run figures and the index still come out
+            print(f"plot_results: thesis figures: {type(e).__name__}: {e}", file=sys.stderr)
+            failed += 1
+    write_index(a.out_dir, runs, figures, thesis_entries)
+    thesis_text = ("" if thesis_entries is None else
+                   f", {sum(1 for e in thesis_entries if e['file'])} of {len(thesis_entries)} thesis "
+                   "figure(s)")
+    print(f"plot_results: {len(runs)} run(s), {sum(len(v) for v in figures.values())} figure(s)"
+          f"{thesis_text}, {a.out_dir / 'index.html'}")
     return 1 if failed else 0
 
 

@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # The demo pipeline: run every scenario, draw the figures, print a summary table.
 #   usage: scripts/run_demo.sh PATH/TO/cranelab OUT_DIR        (`make demo`)
-# Each scenarios/*.toml runs into OUT_DIR/<stem>/. Exit code 1 of the CLI (the run ended early with
+# Each scenarios/*.toml runs into OUT_DIR/<stem>/, each scenarios/thesis/*.toml (the thesis'
+# numerical examples and experiments) into OUT_DIR/thesis/<stem>/. Exit code 1 of the CLI (the run ended early with
 # a status, e.g. free_fall's hoist_length_out_of_range) is a result, not an error: the files are
 # written and the demo continues. Exit code 2 (bad input) or any other failure is an error: the
 # other scenarios still run, and the script exits 1 at the end.
 # Figures and OUT_DIR/index.html: scripts/plot_results.py, with $PYTHON (default /usr/bin/python3,
-# which has numpy and matplotlib).
+# which has numpy and matplotlib); it also runs scripts/plot_thesis.py, which draws the thesis'
+# figures from the thesis runs into OUT_DIR/thesis/figures/ (a figure whose runs are missing is
+# skipped with a note).
 set -u
 
 if [ $# -ne 2 ]; then
@@ -25,32 +28,45 @@ mkdir -p "$OUT" || exit 2
 
 shopt -s nullglob
 scenarios=("$SOURCE_DIR"/scenarios/*.toml)
-if [ ${#scenarios[@]} -eq 0 ]; then
+thesis_scenarios=("$SOURCE_DIR"/scenarios/thesis/*.toml)
+if [ ${#scenarios[@]} -eq 0 ] && [ ${#thesis_scenarios[@]} -eq 0 ]; then
   echo "run_demo: no scenarios in $SOURCE_DIR/scenarios" >&2
   exit 2
 fi
 
 errors=0
-for scenario in "${scenarios[@]}"; do
-  stem=$(basename "$scenario" .toml)
-  dir="$OUT/$stem"
+# run_one SCENARIO DIR LABEL: simulate into DIR; count errors as described above.
+run_one() {
+  local scenario=$1 dir=$2 label=$3 rc
+  local err="$dir.stderr"
+  mkdir -p "$(dirname "$dir")" || { errors=$((errors + 1)); return; }
   # Never show a stale result: drop this scenario's previous files and figures first.
   rm -f "$dir"/timeseries.csv "$dir"/summary.json "$dir"/fig_*.png
-  "$CLI" simulate "$scenario" -o "$dir" --quiet 2>"$OUT/$stem.stderr"
+  "$CLI" simulate "$scenario" -o "$dir" --quiet 2>"$err"
   rc=$?
   case $rc in
-    0) echo "run_demo: $stem: finished" ;;
-    1) echo "run_demo: $stem: ended early: $(tr '\n' ' ' <"$OUT/$stem.stderr")" ;;
-    2) echo "run_demo: ERROR: $stem: bad input (exit 2): $(cat "$OUT/$stem.stderr")" >&2
+    0) echo "run_demo: $label: finished" ;;
+    1) echo "run_demo: $label: ended early: $(tr '\n' ' ' <"$err")" ;;
+    2) echo "run_demo: ERROR: $label: bad input (exit 2): $(cat "$err")" >&2
        errors=$((errors + 1)) ;;
-    *) echo "run_demo: ERROR: $stem: exit $rc: $(cat "$OUT/$stem.stderr")" >&2
+    *) echo "run_demo: ERROR: $label: exit $rc: $(cat "$err")" >&2
        errors=$((errors + 1)) ;;
   esac
   # Keep warnings (e.g. an indefinite cable_damping) visible; drop the empty files.
-  if [ -s "$OUT/$stem.stderr" ] && [ $rc -eq 0 ]; then cat "$OUT/$stem.stderr" >&2; fi
-  rm -f "$OUT/$stem.stderr"
+  if [ -s "$err" ] && [ $rc -eq 0 ]; then cat "$err" >&2; fi
+  rm -f "$err"
+}
+
+for scenario in "${scenarios[@]}"; do
+  stem=$(basename "$scenario" .toml)
+  run_one "$scenario" "$OUT/$stem" "$stem"
+done
+for scenario in "${thesis_scenarios[@]}"; do
+  stem=$(basename "$scenario" .toml)
+  run_one "$scenario" "$OUT/thesis/$stem" "thesis/$stem"
 done
 
+# Per-run figures, the thesis figures (plot_results.py runs plot_thesis.py) and index.html.
 if ! "$PYTHON" "$SOURCE_DIR/scripts/plot_results.py" "$OUT"; then
   echo "run_demo: ERROR: plot_results.py failed" >&2
   errors=$((errors + 1))
