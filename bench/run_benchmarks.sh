@@ -122,5 +122,12 @@ for s in scenarios:
 sys.exit(0 if ok else 1)
 EOF
 echo
+echo "## Controllers: one evaluation per law (bench_controllers), medians of 5 repetitions"
+"$BUILD/bench/bench_controllers" "$ROOT" --benchmark_min_time="${BENCH_MIN_TIME:-0.2}" \
+    --benchmark_out="$OUT/controllers.json" --benchmark_out_format=json | grep -E "_median" || status=1
+echo
+echo "## Thesis scenarios: whole runs through the CLI (bench/thesis_runs.py)"
+"$PYTHON" "$ROOT/bench/thesis_runs.py" "$BUILD/cranelab" --repeats "${REPEATS}" | tee "$OUT/thesis_runs.md" || status=1
+echo
 echo "Load average at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
 exit $status
