@@ -22,35 +22,18 @@
 #include "cranelab/simulator.h"
 
 #include "allocation_counter.h"
+#include "integrator_test_systems.h"
 
 namespace cranelab {
 namespace {
 
 using Eigen::Vector2d;
 using Eigen::VectorXd;
+using namespace test_systems;
 
 // ---------------------------------------------------------------------------------------------
 // Closed-form systems
 // ---------------------------------------------------------------------------------------------
-
-// q'' = -w^2 q as x = (q, v).
-class HarmonicOscillator final : public OdeSystem {
- public:
-  explicit HarmonicOscillator(double omega) : omega_(omega) {}
-  int dimension() const override { return 2; }
-  void derivatives(double, const Eigen::Ref<const VectorXd>& x,
-                   Eigen::Ref<VectorXd> xdot) override {
-    xdot[0] = x[1];
-    xdot[1] = -omega_ * omega_ * x[0];
-  }
-  VectorXd exact(double t, const VectorXd& x0) const {
-    const double c = std::cos(omega_ * t), s = std::sin(omega_ * t);
-    return Vector2d(x0[0] * c + x0[1] / omega_ * s, -x0[0] * omega_ * s + x0[1] * c);
-  }
-
- private:
-  double omega_;
-};
 
 // x' = A x, A = V diag(slow, fast) V^-1 with V = [[1, 1], [1, -1]] (V^-1 = V / 2): coupled
 // components, stiffness ratio fast / slow.
@@ -90,53 +73,6 @@ class StiffOscillator final : public OdeSystem {
 
  private:
   double omega_, zeta_;
-};
-
-// x' = -x until t_nan, NaN after it.
-class NanAfter final : public OdeSystem {
- public:
-  explicit NanAfter(double t_nan) : t_nan_(t_nan) {}
-  int dimension() const override { return 1; }
-  void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
-                   Eigen::Ref<VectorXd> xdot) override {
-    xdot[0] = t > t_nan_ ? std::numeric_limits<double>::quiet_NaN() : -x[0];
-  }
-
- private:
-  double t_nan_;
-};
-
-// x' = -x + u with an input u switched by the caller between segments.
-class SwitchedInput final : public OdeSystem {
- public:
-  int dimension() const override { return 1; }
-  void derivatives(double, const Eigen::Ref<const VectorXd>& x,
-                   Eigen::Ref<VectorXd> xdot) override {
-    ++evaluations;
-    xdot[0] = -x[0] + u;
-  }
-  double u = 0.0;
-  long evaluations = 0;
-};
-
-// x' = x^2, x(0) = 1: x = 1 / (1 - t) blows up at t = 1.
-class QuadraticBlowUp final : public OdeSystem {
- public:
-  int dimension() const override { return 1; }
-  void derivatives(double, const Eigen::Ref<const VectorXd>& x,
-                   Eigen::Ref<VectorXd> xdot) override {
-    xdot[0] = x[0] * x[0];
-  }
-};
-
-class ThrowingSystem final : public OdeSystem {
- public:
-  int dimension() const override { return 1; }
-  void derivatives(double t, const Eigen::Ref<const VectorXd>&,
-                   Eigen::Ref<VectorXd> xdot) override {
-    if (t > 0.25) throw std::runtime_error("derivatives failed");
-    xdot[0] = 1.0;
-  }
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -186,49 +122,11 @@ IntegratorOptions fixed(double h, ArkodeDirkTable table,
   return o;
 }
 
-struct RunResult {
-  StepStatus status = StepStatus::kOk;
-  double t = 0.0;
-  VectorXd x;
-  IntegratorStats stats;
-};
-
-RunResult integrate(Integrator& integrator, double t_end) {
-  RunResult run;
-  while (integrator.time() < t_end) {
-    run.status = integrator.step(t_end);
-    if (run.status != StepStatus::kOk) break;
-  }
-  run.t = integrator.time();
-  run.x = integrator.state();
-  run.stats = integrator.stats();
-  return run;
-}
-
 RunResult solve(const IntegratorOptions& options, OdeSystem& system, const VectorXd& x0,
                 double t_end, IntegratorKind kind = IntegratorKind::kArkodeDirk) {
   auto integrator = make_integrator(kind, options);
   integrator->initialize(system, 0.0, x0);
   return integrate(*integrator, t_end);
-}
-
-// Least-squares slope of log(y) against log(x).
-double log_log_slope(const std::vector<double>& x, const std::vector<double>& y) {
-  double mean_x = 0.0, mean_y = 0.0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    mean_x += std::log(x[i]) / static_cast<double>(x.size());
-    mean_y += std::log(y[i]) / static_cast<double>(x.size());
-  }
-  double sxy = 0.0, sxx = 0.0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    sxy += (std::log(x[i]) - mean_x) * (std::log(y[i]) - mean_y);
-    sxx += (std::log(x[i]) - mean_x) * (std::log(x[i]) - mean_x);
-  }
-  return sxy / sxx;
-}
-
-double max_abs_error(const VectorXd& x, const VectorXd& exact) {
-  return (x - exact).cwiseAbs().maxCoeff();
 }
 
 // The log-log slope over three halvings is within 0.3 of the theoretical order: the remaining
