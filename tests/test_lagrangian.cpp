@@ -23,6 +23,7 @@
 
 #include "cranelab/crane_model.h"
 #include "reference_crane.h"
+#include "test_params.h"
 
 namespace cranelab {
 namespace {
@@ -59,27 +60,12 @@ constexpr int kMaxModesTested = 6;  // N = 0..4 run on fixed-size kernels, N >= 
 // Base seed of every randomized test (each test offsets it); printed so a failure can be replayed
 // with CRANELAB_TEST_SEED=<value>.
 unsigned test_seed() {
-  unsigned seed = 20240611u;
-  if (const char* s = std::getenv("CRANELAB_TEST_SEED")) seed = static_cast<unsigned>(std::stoul(s));
+  const unsigned seed = test_params::base_seed(20240611u);
   std::printf("  [seed] base seed %u\n", seed);
   return seed;
 }
 
-// Section 3.4 example.
-CraneParams section_34(int modes) {
-  CraneParams p;
-  p.trolley_mass = 5.0;
-  p.payload_mass = 500.0;
-  p.winch_mass = 20.0;
-  p.winch_radius = 0.1;
-  p.cable_youngs_modulus = 20e9;
-  p.cable_density = 1000.0;
-  p.cable_radius = 0.002;
-  p.nominal_length = 5.0;
-  p.gravity = 9.81;
-  p.modes = modes;
-  return p;
-}
+using test_params::section_34;  // Section 3.4 example
 
 // Heavy cable: rho A L = 8e6 * pi * 4e-6 * 5 = 503 kg against a 20 kg payload, so every cable term
 // is of the size of the payload terms.

@@ -20,6 +20,7 @@
 #include "cranelab/controllers/massive_payload.h"
 #include "cranelab/controllers/payload_jacobians.h"
 #include "cranelab/crane_model.h"
+#include "test_params.h"
 
 namespace cranelab {
 namespace {
@@ -34,17 +35,12 @@ using Eigen::VectorXd;
 constexpr double kRoundOff = 1e-12;
 
 unsigned test_seed(unsigned offset) {
-  unsigned seed = 20261214u;
-  if (const char* s = std::getenv("CRANELAB_TEST_SEED")) seed = static_cast<unsigned>(std::stoul(s));
+  const unsigned seed = test_params::base_seed(20261214u);
   std::printf("  [seed] %u (+%u)\n", seed, offset);
   return seed + offset;
 }
 
-CraneParams section_34(int modes) {
-  CraneParams p;  // thesis Section 3.4 defaults
-  p.modes = modes;
-  return p;
-}
+using test_params::section_34;
 
 // rho_c A L = 503 kg against a 20 kg payload: every cable term is as large as the payload's.
 CraneParams heavy_cable(int modes) {

@@ -27,6 +27,7 @@
 #include "cranelab/trajectory.h"
 
 #include "allocation_counter.h"
+#include "test_params.h"
 
 namespace cranelab {
 namespace {
@@ -43,15 +44,14 @@ constexpr double kRoundOff = 1e-11;
 constexpr double kFiniteDifference = 1e-7;
 
 unsigned test_seed(unsigned offset) {
-  unsigned seed = 20261214u;
-  if (const char* s = std::getenv("CRANELAB_TEST_SEED")) seed = static_cast<unsigned>(std::stoul(s));
+  const unsigned seed = test_params::base_seed(20261214u);
   std::printf("  [seed] %u (+%u)\n", seed, offset);
   return seed + offset;
 }
 
+// Section 3.4, axial modes damped at 2 % (modal) where there are any.
 CraneParams section_34(int modes) {
-  CraneParams p;
-  p.modes = modes;
+  CraneParams p = test_params::section_34(modes);
   if (modes > 0) p.cable_damping_ratio = 0.02;
   return p;
 }
