@@ -14,6 +14,7 @@ find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode arkode nvecserial sunmatrixd
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
 
 add_library(cranelab
   src/ritz_basis.cpp
@@ -33,9 +34,10 @@ add_library(cranelab
   src/output_writer.cpp
   src/trajectory.cpp
 )
-# Controllers and analyses: one source per law or command, picked up as they are added.
+# Controllers, analyses and sweeps: one source per law, command or part, picked up as they are added.
 file(GLOB CRANELAB_LAW_SOURCES CONFIGURE_DEPENDS
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/controllers/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/analysis/*.cpp)
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/controllers/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/analysis/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/sweep/*.cpp)
 target_sources(cranelab PRIVATE ${CRANELAB_LAW_SOURCES})
 add_library(cranelab::cranelab ALIAS cranelab)
 target_include_directories(cranelab PUBLIC
@@ -44,10 +46,11 @@ target_include_directories(cranelab PUBLIC
 target_compile_features(cranelab PUBLIC cxx_std_20)
 # -Wmaybe-uninitialized: GCC 12 false positives inside Eigen's small products.
 target_compile_options(cranelab PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
+# toml++ is public: cranelab/scenario_table.h builds scenarios from parsed tables.
 target_link_libraries(cranelab
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus
   PRIVATE SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
-          tomlplusplus::tomlplusplus fmt::fmt)
+          fmt::fmt Threads::Threads)
 if(CRANELAB_EIGEN_NAN_INIT)
   target_compile_definitions(cranelab PUBLIC EIGEN_INITIALIZE_MATRICES_BY_NAN)
 endif()

@@ -55,30 +55,11 @@ std::string json_of(const toml::table& t) {
   return os.str();
 }
 
-// The plotting script: $CRANELAB_PLOT_SCRIPT, else the source tree's scripts/ (compile definition
-// CRANELAB_SOURCE_DIR when the build sets it), else next to the binary (../scripts, ../../scripts).
-fs::path find_plot_script() {
-  if (const char* env = std::getenv("CRANELAB_PLOT_SCRIPT")) return env;
-  std::vector<fs::path> candidates;
-#ifdef CRANELAB_SOURCE_DIR
-  candidates.emplace_back(fs::path(CRANELAB_SOURCE_DIR) / "scripts" / "plot_analysis.py");
-#endif
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    candidates.push_back(exe.parent_path().parent_path() / "scripts" / "plot_analysis.py");
-    candidates.push_back(exe.parent_path().parent_path().parent_path() / "scripts" / "plot_analysis.py");
-  }
-  for (const fs::path& c : candidates)
-    if (fs::exists(c)) return c;
-  return {};
-}
-
 // Returns the status string recorded in results.json.
 std::string render_plots(const AnalyzeArgs& args, const fs::path& dir) {
   if (args.no_plots) return "skipped (--no-plots)";
   const fs::path python = "/usr/bin/python3";
-  const fs::path script = find_plot_script();
+  const fs::path script = find_script("plot_analysis.py", "CRANELAB_PLOT_SCRIPT");
   if (!fs::exists(python) || script.empty()) {
     const std::string why = !fs::exists(python) ? "/usr/bin/python3 not found"
                                                 : "scripts/plot_analysis.py not found (set CRANELAB_PLOT_SCRIPT)";

@@ -2,7 +2,9 @@
 // "cranelab: error: <message>" and exits with kExitBadInput).
 #pragma once
 
+#include <filesystem>
 #include <limits>
+#include <string_view>
 #include <string>
 
 namespace cranelab::app {
@@ -10,6 +12,7 @@ namespace cranelab::app {
 inline constexpr int kExitFinished = 0;     // simulate: status finished; model: printed
 inline constexpr int kExitNotFinished = 1;  // simulate: the run ended early (slack cable, ...)
 inline constexpr int kExitBadInput = 2;     // invalid scenario, option or state; write failure
+inline constexpr int kExitInterrupted = 3;  // sweep: stopped by SIGINT/SIGTERM; rerun to resume
 
 struct SimulateArgs {
   std::string scenario;    // path of the TOML file
@@ -39,7 +42,22 @@ struct AnalyzeArgs {
   bool no_gravity_compensation = false; // mu: linearise the plain plant (its free winch is unstable)
 };
 
+// `sweep SWEEP.toml` (sweep_command.cpp, docs/sweeps.md).
+struct SweepArgs {
+  std::string sweep;        // path of the sweep file
+  std::string output_dir;   // empty: out/sweeps/<file stem>
+  int threads = 0;          // <= 0: every core
+  bool fresh = false;       // discard partial results instead of resuming
+  bool quiet = false;       // no progress bar
+  bool no_plots = false;    // do not run scripts/plot_sweep.py
+};
+
+// A script of scripts/: $<env_var> if set, else the source tree's scripts/ (compile definition
+// CRANELAB_SOURCE_DIR), else next to the binary (../scripts, ../../scripts); empty if none exists.
+std::filesystem::path find_script(std::string_view name, const char* env_var);  // main.cpp
+
 int run_simulate(const SimulateArgs& args);  // main.cpp
+int run_sweep_command(const SweepArgs& args);  // sweep_command.cpp
 int run_analyze(const AnalyzeArgs& args);    // analyze_command.cpp
 int run_model(const ModelArgs& args);        // model_command.cpp
 

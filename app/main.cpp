@@ -1,6 +1,8 @@
 // cranelab command-line tool: `simulate` runs a scenario file and writes its results, `model`
-// prints the model's matrices and derived quantities at one state.
+// prints the model's matrices and derived quantities at one state, `analyze` runs the design
+// computations, `sweep` runs a robustness sweep.
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <string>
@@ -18,6 +20,24 @@
 #include "cranelab/version.h"
 
 namespace cranelab::app {
+
+std::filesystem::path find_script(std::string_view name, const char* env_var) {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv(env_var)) return env;
+  std::vector<fs::path> candidates;
+#ifdef CRANELAB_SOURCE_DIR
+  candidates.emplace_back(fs::path(CRANELAB_SOURCE_DIR) / "scripts" / name);
+#endif
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    candidates.push_back(exe.parent_path().parent_path() / "scripts" / name);
+    candidates.push_back(exe.parent_path().parent_path().parent_path() / "scripts" / name);
+  }
+  for (const fs::path& c : candidates)
+    if (fs::exists(c)) return c;
+  return {};
+}
 
 int run_simulate(const SimulateArgs& args) {
   // Everything that can reject the input happens before the first file is written.
@@ -114,6 +134,19 @@ int main(int argc, char** argv) {
     analyses.push_back(a);
   }
 
+  SweepArgs sweep_args;
+  CLI::App* sweep = app.add_subcommand(
+      "sweep",
+      "Run a paired robustness sweep (docs/sweeps.md) on every core: runs.csv (one row per run), "
+      "summary.json/csv, paired.csv and plots. An interrupted sweep resumes from the rows written. "
+      "Exit code 0: complete, 3: interrupted (run again to resume), 2: bad input.");
+  sweep->add_option("sweep", sweep_args.sweep, "Sweep file (TOML)")->required();
+  sweep->add_option("-o,--output", sweep_args.output_dir, "Output directory (default out/sweeps/<file stem>)");
+  sweep->add_option("-j,--threads", sweep_args.threads, "Worker threads (default: every core)");
+  sweep->add_flag("--fresh", sweep_args.fresh, "Discard the rows of an earlier, interrupted run instead of resuming");
+  sweep->add_flag("-q,--quiet", sweep_args.quiet, "No progress bar");
+  sweep->add_flag("--no-plots", sweep_args.no_plots, "Do not render PNG plots");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -124,6 +157,7 @@ int main(int argc, char** argv) {
 
   try {
     if (simulate->parsed()) return run_simulate(sim_args);
+    if (sweep->parsed()) return run_sweep_command(sweep_args);
     if (analyze->parsed()) {
       for (CLI::App* a : analyses)
         if (a->parsed()) an_args.command = a->get_name();

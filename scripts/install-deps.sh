@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libsundials-dev libtomlplusplus-dev libcli11-dev libfmt-dev
   libgtest-dev libbenchmark-dev
   python3-numpy python3-scipy python3-matplotlib
+  pybind11-dev python3-pybind11 python3-pytest python3-dask python3-distributed
 )
 
 missing=()

@@ -1,6 +1,7 @@
 // Scenario loader: TOML -> Scenario. Every key is checked for type, range and membership of its
 // section; errors name the file, line, key, value and what is allowed (docs/scenarios.md).
 #include "cranelab/scenario.h"
+#include "cranelab/scenario_table.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -941,7 +942,11 @@ Scenario parse_scenario(std::string_view toml_text, std::string_view source_name
     rep.fail_at_line(e.source().begin.line, fmt::format("TOML syntax error (column {}): {}",
                                                         e.source().begin.column, e.description()));
   }
+  return scenario_from_table(root, source_name);
+}
 
+Scenario scenario_from_table(const toml::table& root, std::string_view source_name) {
+  const Reporter rep{std::string(source_name.empty() ? "<string>" : source_name)};
   Scenario sc;
   sc.source = rep.source();
   sc.name = stem_of(source_name);

@@ -520,6 +520,16 @@ Simulator::Simulator(const CraneModel& model, const Controller& controller, Clos
     throw std::invalid_argument("controller has more states than kMaxControllerStates");
 }
 
+std::vector<std::string> Simulator::metric_names() const {
+  if (controller_ == nullptr) return {};
+  // The metrics of a one-row series: their names do not depend on the values.
+  TimeSeries ts = make_series_header(model_, controller_, &loop_);
+  ts.data.assign(static_cast<size_t>(ts.columns()), 0.0);
+  std::vector<std::string> names;
+  for (const auto& [name, value] : compute_metrics(ts, *controller_, loop_)) names.push_back(name);
+  return names;
+}
+
 SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const {
   const auto wall_start = std::chrono::steady_clock::now();
   const int d = model_.dof();

@@ -48,6 +48,14 @@ foreach(test_source ${CRANELAB_LAW_TESTS})
 endforeach()
 cranelab_add_test(test_arkode test_arkode.cpp)
 
+# Sweeps: the design, pairing, threads, resuming, the summary (tests/sweep/); the CLI end to end.
+file(GLOB CRANELAB_SWEEP_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/test_*.cpp)
+foreach(test_source ${CRANELAB_SWEEP_TESTS})
+  get_filename_component(test_name ${test_source} NAME_WE)
+  cranelab_add_test(${test_name} ${test_source})
+  target_compile_definitions(${test_name} PRIVATE CRANELAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endforeach()
+
 # The demo's figure scripts on synthetic runs (a fake CLI): every thesis figure and the index.
 add_test(NAME plot_scripts COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_plot_scripts.py)
 set_tests_properties(plot_scripts PROPERTIES TIMEOUT 900)

@@ -119,6 +119,9 @@ class Simulator {
   // hanging equilibrium at phi0 = q0(1).
   SimulationResult run(const Eigen::VectorXd& q0, const Eigen::VectorXd& qdot0) const;
 
+  // The names of SimulationResult::metrics a run reports (closed loop; empty for open loop).
+  std::vector<std::string> metric_names() const;
+
   const SimulationOptions& options() const { return options_; }
   const OpenLoopInput& input() const { return input_; }
 
