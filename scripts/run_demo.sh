@@ -2,7 +2,8 @@
 # The demo pipeline: run every scenario, draw the figures, print a summary table.
 #   usage: scripts/run_demo.sh PATH/TO/cranelab OUT_DIR        (`make demo`)
 # Each scenarios/*.toml runs into OUT_DIR/<stem>/, each scenarios/thesis/*.toml (the thesis'
-# numerical examples and experiments) into OUT_DIR/thesis/<stem>/. Exit code 1 of the CLI (the run ended early with
+# numerical examples and experiments) into OUT_DIR/thesis/<stem>/, each scenarios/sweeps/*.toml
+# (robustness sweeps) into OUT_DIR/sweeps/<stem>/. Exit code 1 of the CLI (the run ended early with
 # a status, e.g. free_fall's hoist_length_out_of_range) is a result, not an error: the files are
 # written and the demo continues. Exit code 2 (bad input) or any other failure is an error: the
 # other scenarios still run, and the script exits 1 at the end.
@@ -64,6 +65,28 @@ done
 for scenario in "${thesis_scenarios[@]}"; do
   stem=$(basename "$scenario" .toml)
   run_one "$scenario" "$OUT/thesis/$stem" "thesis/$stem"
+done
+
+# The robustness sweeps of scenarios/sweeps/ into OUT_DIR/sweeps/<stem>/ (fresh each time; each
+# draws its plots into plots/), then the summary of each printed.
+for sweep in "$SOURCE_DIR"/scenarios/sweeps/*.toml; do
+  stem=$(basename "$sweep" .toml)
+  if "$CLI" sweep "$sweep" -o "$OUT/sweeps/$stem" --fresh --quiet; then
+    "$PYTHON" - "$OUT/sweeps/$stem/summary.json" <<'PY' || errors=$((errors + 1))
+import json, sys
+s = json.load(open(sys.argv[1]))
+print(f"sweep {s['sweep']}: {s['samples']} sampled cranes x {len(s['controllers'])} controllers; status counts:")
+for c, counts in s["status_counts"].items():
+    print(f"  {c:12s} " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+for m in s["summary"]:
+    if m["metric"] in ("rms_position_error_x", "max_abs_theta"):
+        print(f"  {m['controller']:12s} {m['metric']}: median {m['median']:.4g}, 5-95 % {m['q05']:.4g} .. {m['q95']:.4g}"
+              f" ({m['finished']} finished)")
+PY
+  else
+    echo "run_demo: ERROR: sweep $stem failed" >&2
+    errors=$((errors + 1))
+  fi
 done
 
 # Per-run figures, the thesis figures (plot_results.py runs plot_thesis.py) and index.html.

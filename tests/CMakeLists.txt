@@ -64,3 +64,6 @@ set_tests_properties(plot_scripts PROPERTIES TIMEOUT 900)
 add_test(NAME analyze_cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/analysis/analyze_cli_test.sh
          $<TARGET_FILE:cranelab_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(analyze_cli_test PROPERTIES TIMEOUT 600 ENVIRONMENT PYTHON=/usr/bin/python3)
+add_test(NAME sweep_cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/sweep_cli_test.sh
+         $<TARGET_FILE:cranelab_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(sweep_cli_test PROPERTIES TIMEOUT 300)
