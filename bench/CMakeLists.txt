@@ -24,3 +24,12 @@ if(CRANELAB_BUILD_TESTS)
            COMMAND bench_controllers ${PROJECT_SOURCE_DIR} --benchmark_min_time=0.0001)
   set_tests_properties(bench_dynamics_smoke whole_run_smoke bench_controllers_smoke PROPERTIES LABELS bench)
 endif()
+
+add_executable(sweep_throughput sweep_throughput.cpp)
+target_link_libraries(sweep_throughput PRIVATE cranelab fmt::fmt CLI11::CLI11)
+target_compile_options(sweep_throughput PRIVATE -Wall -Wextra -Wpedantic)
+if(CRANELAB_BUILD_TESTS)
+  add_test(NAME sweep_throughput_smoke
+           COMMAND sweep_throughput --runs 3 --repeats 1 ${PROJECT_SOURCE_DIR}/scenarios/sweeps/asmc_payload.toml)
+  set_tests_properties(sweep_throughput_smoke PROPERTIES LABELS bench)
+endif()

@@ -248,7 +248,7 @@ SweepPlan parse_sweep(std::string_view toml_text, std::string_view source_name,
     throw SweepError(fmt::format("{}:{}: TOML syntax error (column {}): {}", source, e.source().begin.line,
                                  e.source().begin.column, e.description()));
   }
-  rd.check_keys(root, "", {"description", "base", "set", "design", "factor", "controller", "metrics", "summary"});
+  rd.check_keys(root, "", {"description", "base", "unset", "set", "design", "factor", "controller", "metrics", "summary"});
 
   SweepPlan plan;
   plan.source = source;
@@ -271,6 +271,22 @@ SweepPlan parse_sweep(std::string_view toml_text, std::string_view source_name,
     } catch (const toml::parse_error& e) {
       throw SweepError(fmt::format("{}:{}: TOML syntax error (column {}): {}", plan.base_path.string(),
                                    e.source().begin.line, e.source().begin.column, e.description()));
+    }
+  }
+  // unset = ["section.key", ...]: keys of the base removed before [set] (e.g. a damping matrix that
+  // [set] replaces by a damping ratio).
+  if (const toml::node* u = root.get("unset")) {
+    const auto* ua = u->as_array();
+    if (ua == nullptr) rd.fail(u, fmt::format("unset = {}: expected an array of \"section.key\" strings", render(*u)));
+    for (std::size_t i = 0; i < ua->size(); ++i) {
+      const std::string key = rd.string(*ua->get(i), fmt::format("unset[{}]", i));
+      const auto path = parse_key(key);
+      if (!path || path->index >= 0 || path->parts.size() != 2)
+        rd.fail(ua->get(i), fmt::format("unset[{}] = \"{}\": expected \"section.key\"", i, key));
+      toml::table* sec = plan.base.get_as<toml::table>(path->parts[0]);
+      if (sec == nullptr || !sec->contains(path->parts[1]))
+        rd.fail(ua->get(i), fmt::format("unset[{}] = \"{}\": the base scenario has no such key", i, key));
+      sec->erase(path->parts[1]);
     }
   }
   if (const toml::node* s = root.get("set")) {
