@@ -45,7 +45,9 @@ target_include_directories(cranelab PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 target_compile_features(cranelab PUBLIC cxx_std_20)
 # -Wmaybe-uninitialized: GCC 12 false positives inside Eigen's small products.
-target_compile_options(cranelab PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized)
+# -fno-semantic-interposition: the library is built position independent for the Python module;
+# this keeps GCC inlining across its own functions as in a non-PIC build.
+target_compile_options(cranelab PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized -fno-semantic-interposition)
 # toml++ is public: cranelab/scenario_table.h builds scenarios from parsed tables.
 target_link_libraries(cranelab
   PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus
@@ -70,4 +72,9 @@ if(CRANELAB_BUILD_TESTS)
 endif()
 if(CRANELAB_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+# The Python module `cranelab` (pybind11; docs/python.md).
+option(CRANELAB_BUILD_PYTHON "Build the Python module cranelab (pybind11, Debian's /usr/bin/python3)" ON)
+if(CRANELAB_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()

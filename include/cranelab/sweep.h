@@ -63,6 +63,9 @@ struct SweepController {
   toml::table table;      // the [controller] table of its runs (base merged unless inherit = false)
 };
 
+// A parsed sweep: the base scenario with [set] applied and the design filled in, the factors and
+// their design values, the controllers, the metrics and the summary options. Run k is sample
+// k / controllers, controller k % controllers.
 struct SweepPlan {
   std::string name;               // sweep file stem
   std::string source;             // sweep file path or "<string>"
@@ -109,7 +112,8 @@ struct SweepRecord {
   std::vector<double> metrics;     // plan.metrics order; NaN where a run has none
 };
 
-// Runs k in [begin, end) on the calling thread.
+// Runs k in [begin, end) on the calling thread: each run's scenario built by sweep_scenario and
+// simulated; a run the scenario rules reject is a record with invalid = true and the reason.
 SweepRecord run_sweep_item(const SweepPlan& plan, int run);
 std::vector<SweepRecord> run_sweep_items(const SweepPlan& plan, int begin, int end);
 
