@@ -3,7 +3,8 @@
 #   1. bench_dynamics: Google Benchmark kernels, medians of 10 repetitions, with reference kernels;
 #   2. whole_run: Simulator::run on rigid_free_swing and held_n2, every integrator;
 #   3. scipy_reference.py: the same model in NumPy/SciPy on the same scenarios;
-#   4. the ratio cranelab/SciPy of this run, and the agreement of the two models' payload positions.
+#   4. the ratio cranelab/SciPy of this run, and the agreement of the two models' payload positions;
+#   5. the controllers and thesis scenarios; 6. sweeps (sweep_throughput, dask_sweep.py).
 #
 # Usage: bench/run_benchmarks.sh BUILD_DIR        (`make bench` runs it on build/)
 # Environment: PYTHON (default /usr/bin/python3, which has SciPy), REPEATS (whole_run, default 7),
@@ -128,6 +129,14 @@ echo "## Controllers: one evaluation per law (bench_controllers), medians of 5 r
 echo
 echo "## Thesis scenarios: whole runs through the CLI (bench/thesis_runs.py)"
 "$PYTHON" "$ROOT/bench/thesis_runs.py" "$BUILD/cranelab" --repeats "${REPEATS}" | tee "$OUT/thesis_runs.md" || status=1
+echo
+echo "## Sweeps: simulated seconds per wall second per core (sweep_throughput), Dask overhead (dask_sweep.py)"
+"$BUILD/bench/sweep_throughput" --repeats 3 --runs 300 "$ROOT/scenarios/sweeps/asmc_payload.toml" | tee "$OUT/sweeps.md" || status=1
+"$BUILD/bench/sweep_throughput" --repeats 1 --runs 10 "$ROOT/scenarios/sweeps/mu_tip_flexible.toml" | tail -1 | tee -a "$OUT/sweeps.md" || status=1
+echo "| sweep | runs | simulated [s] | workers | local [s] | Dask [s] | tasks | Dask / local | Dask sim-s / wall-s / worker |"
+echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+PYTHONPATH="$BUILD/python" "$PYTHON" "$ROOT/bench/dask_sweep.py" "$ROOT/scenarios/sweeps/asmc_payload.toml" \
+    --repeats 3 2>/dev/null | tee -a "$OUT/sweeps.md" || status=1
 echo
 echo "Load average at the end: $(cut -d' ' -f1-3 /proc/loadavg)"
 exit $status
