@@ -988,6 +988,9 @@ Scenario scenario_from_table(const toml::table& root, std::string_view source_na
 }
 
 Scenario load_scenario(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ScenarioError(fmt::format("{}: is a directory, not a scenario file", path.string()));
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw ScenarioError(

@@ -621,6 +621,16 @@ TEST(Scenario, LoadScenarioNamesAMissingFile) {
   }
 }
 
+TEST(Scenario, LoadScenarioRefusesADirectory) {
+  const auto dir = std::filesystem::temp_directory_path();
+  try {
+    load_scenario(dir);
+    ADD_FAILURE() << "no ScenarioError";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a directory, not a scenario file"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Scenario, LoadScenarioReadsAFileAndNamesItsStem) {
   const auto path = std::filesystem::temp_directory_path() /
                     fmt::format("cranelab_test_scenario_{}.toml",

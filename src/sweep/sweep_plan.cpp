@@ -588,6 +588,9 @@ SweepPlan parse_sweep(std::string_view toml_text, std::string_view source_name,
 }
 
 SweepPlan load_sweep(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw SweepError(fmt::format("{}: is a directory, not a sweep file", path.string()));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw SweepError(fmt::format("{}: cannot open the sweep file: {}", path.string(), std::strerror(errno)));
   std::ostringstream text;

@@ -175,6 +175,56 @@ scale = [2.0, 3.0]
   }
 }
 
+TEST(SweepPlan, SensorNoiseIsAFactorAndEveryLawOfASampleSeesTheSameNoise) {
+  // The Chapter 5 rig: sampled at 1 kHz with encoders; the noise on theta varies.
+  const SweepPlan plan = plan_of(R"(base = "quanser_5_2.toml"
+[set.simulation]
+duration = 0.5
+[set.sensing]
+noise_std = [0.0, 0.0, 0.0]
+[design]
+samples = 4
+seed = 3
+[[factor]]
+name = "theta_noise"
+key = "sensing.noise_std[2]"
+log_range = [1e-4, 1e-2]
+[[controller]]
+name = "5_2"
+[[controller]]
+name = "5_1"
+law = "asmc_5_1"
+inherit = false
+mode = "sampled"
+sample_rate = 1000
+lambda = [7.0, 8.0]
+alpha = 3.0
+kd = [3.0, 2.0]
+)");
+  std::set<unsigned> seeds;
+  for (int sample = 0; sample < 4; ++sample) {
+    const Scenario a = sweep_scenario(plan, 2 * sample), b = sweep_scenario(plan, 2 * sample + 1);
+    const double v = plan.values[static_cast<std::size_t>(sample)][0];
+    EXPECT_GE(v, 1e-4);
+    EXPECT_LE(v, 1e-2);
+    EXPECT_EQ(a.loop.sensing.noise_std(2), v);
+    EXPECT_EQ(b.loop.sensing.noise_std(2), v);
+    EXPECT_EQ(a.loop.sensing.noise_std(0), 0.0);
+    EXPECT_EQ(a.loop.sensing.seed, b.loop.sensing.seed);  // paired noise
+    seeds.insert(a.loop.sensing.seed);
+    EXPECT_EQ(a.controller.law, "asmc_5_2");
+    EXPECT_EQ(b.controller.law, "asmc_5_1");
+  }
+  EXPECT_EQ(seeds.size(), 4u);  // a new noise sequence per sample
+  // Log-uniform strata: one sample per quarter of [log 1e-4, log 1e-2].
+  std::set<int> strata;
+  for (const auto& row : plan.values) strata.insert(static_cast<int>(std::floor((std::log10(row[0]) + 4.0) / 2.0 * 4)));
+  EXPECT_EQ(strata.size(), 4u);
+  const SweepRecord r = run_sweep_item(plan, 0);
+  EXPECT_FALSE(r.invalid) << r.reason;
+  EXPECT_EQ(r.status, SimulationStatus::kFinished) << r.reason;
+}
+
 TEST(SweepRun, ARunGivesTheNumbersOfItsScenarioRunDirectly) {
   const SweepPlan plan = plan_of(small_sweep(3));
   for (int k : {0, 3, 5}) {
@@ -394,6 +444,12 @@ TEST(SweepErrors, BadInputNamesTheKeyTheValueAndWhatIsAllowed) {
   EXPECT_NE(law.find("controller.law = \"lqr\""), std::string::npos) << law;
   EXPECT_NE(message(head + "[[factor]]\nkey = \"initial.q_offset[2]\"\nrange = [0.0, 0.1]\n").find("no array entry"),
             std::string::npos);
+  try {
+    (void)load_sweep(kThesis);
+    ADD_FAILURE() << "a directory loaded as a sweep";
+  } catch (const SweepError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos) << e.what();
+  }
   EXPECT_NE(message(head + "colour = 1\n").find("unknown key 'design.colour'"), std::string::npos);
   EXPECT_NE(message("base = \"../rigid_free_swing.toml\"\n[design]\nsamples = 3\n").find("open-loop scenario"),
             std::string::npos);
