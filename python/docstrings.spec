@@ -64,6 +64,7 @@ CraneModel_mass_per_length      | crane_model.h       | double mass_per_length()
 CraneModel_axial_stiffness      | crane_model.h       | double axial_stiffness()
 CraneModel_mass_matrix          | crane_model.h       | void mass_matrix(
 CraneModel_mass_matrix_rate     | crane_model.h       | void mass_matrix_rate(
+CraneModel_mass_matrix_second_rate | crane_model.h    | void mass_matrix_second_rate(
 CraneModel_stiffness_matrix     | crane_model.h       | void stiffness_matrix(
 CraneModel_damping_matrix       | crane_model.h       | const Eigen::MatrixXd& damping_matrix()
 CraneModel_nonlinear_forces     | crane_model.h       | void nonlinear_forces(

@@ -98,6 +98,11 @@ void CraneModel::mass_matrix_rate(const VectorRef& q, const VectorRef& qdot,
   kernel_->mass_matrix_rate(q.data(), qdot.data(), md);
 }
 
+void CraneModel::mass_matrix_second_rate(const VectorRef& q, const VectorRef& v, const VectorRef& w,
+                                         Eigen::Ref<MatrixXd> m2) const {
+  kernel_->mass_matrix_second_rate(q.data(), v.data(), w.data(), m2);
+}
+
 void CraneModel::stiffness_matrix(const VectorRef& q, Eigen::Ref<MatrixXd> k) const {
   const int n = modes();
   k.setZero();

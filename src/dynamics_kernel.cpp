@@ -123,6 +123,39 @@ class Kernel final : public DynamicsKernel {
       for (int i = j + 1; i < 3 + n_; ++i) md(i, j) = md(j, i);
   }
 
+  // The second derivative of M along v and w: M2(v, w) = sum_ij d^2M/dq_i dq_j v_i w_j, i.e. the
+  // derivative of fill_mass_rate(t, v) along w (symmetric in v and w). With lv = -r v_phi,
+  // lw = -r w_phi (dl along v, w) and a1 = Lambda_1 v_e etc.; M23 = M34 = 0 stay zero, and the
+  // rows M2j, M44 are affine in q_e and l, so their mixed terms vanish except where written.
+  template <class Out>
+  void fill_mass_second_rate(const Terms& t, const double* vp, const double* wp, Out& out) const {
+    const Eigen::Map<const Vec> ve(vp + 3, n_), we(wp + 3, n_);
+    const double r = p_.r, m2 = p_.m2, mu = p_.mu, l = t.l, s = t.s, c = t.c;
+    const double lv = -r * vp[1], thv = vp[2], lw = -r * wp[1], thw = wp[2];
+    const double l1v = l1_.dot(ve), l2v = l2_.dot(ve), l21v = l21_.dot(ve), plv = lv + psi_.dot(ve);
+    const double l1w = l1_.dot(we), l2w = l2_.dot(we), l21w = l21_.dot(we), plw = lw + psi_.dot(we);
+    const double v11q = ve.dot(t.l11q), w11q = we.dot(t.l11q), v11w = ve.dot(l11_ * we);
+    const double v22q = ve.dot(t.l22q), w22q = we.dot(t.l22q), v22w = ve.dot(l22_ * we);
+    out.setZero();
+    out(0, 1) = r * (-s * thw * thv * (m2 + mu * (l + t.l1q)) + c * thv * mu * (lw + l1w) +
+                     c * thw * mu * (lv + l1v));
+    out(0, 2) = c * thw * thv * (m2 * t.p_l + mu * (0.5 * l * l + l * t.l2q)) +
+                s * thv * (m2 * plw + mu * (l * lw + lw * t.l2q + l * l2w)) +
+                s * thw * (m2 * plv + mu * (l * lv + lv * t.l2q + l * l2v)) -
+                c * mu * (lw * lv + lv * l2w + lw * l2v);
+    out(1, 1) = r * r * mu *
+                (2.0 * v11w / l - 2.0 * (v11q * lw + w11q * lv) / (l * l) + 2.0 * t.q11q * lv * lw / (l * l * l));
+    out(2, 2) = 2.0 * m2 * plw * plv +
+                mu * (2.0 * l * lw * lv + 4.0 * lw * lv * t.l21q + 4.0 * l * lv * l21w + 4.0 * l * lw * l21v +
+                      2.0 * (lv * w22q + lw * v22q) + 2.0 * l * v22w);
+    if (has_modes()) {
+      out.block(0, 3, 1, n_) = (s * thw * thv) * (tip_load_ + (mu * l) * l2_) -
+                               (c * mu * (thv * lw + thw * lv)) * l2_;
+    }
+    for (int j = 0; j < 3 + n_; ++j)
+      for (int i = j + 1; i < 3 + n_; ++i) out(i, j) = out(j, i);
+  }
+
   // f_non of (2.6).
   void forces(const Terms& t, const double* q, const double* qdp, VecD& f) const {
     const Eigen::Map<const Vec> qe(q + 3, n_), qed(qdp + 3, n_);
@@ -169,6 +202,12 @@ class Kernel final : public DynamicsKernel {
     Terms t;
     terms(q, t);
     fill_mass_rate(t, qd, md);
+  }
+  void mass_matrix_second_rate(const double* q, const double* v, const double* w,
+                               Eigen::Ref<Eigen::MatrixXd> m2) const override {
+    Terms t;
+    terms(q, t);
+    fill_mass_second_rate(t, v, w, m2);
   }
   void nonlinear_forces(const double* q, const double* qd, double* f) const override {
     Terms t;

@@ -20,6 +20,8 @@ class DynamicsKernel {
   virtual void mass_matrix(const double* q, Eigen::Ref<Eigen::MatrixXd> m) const = 0;
   virtual void mass_matrix_rate(const double* q, const double* qd,
                                 Eigen::Ref<Eigen::MatrixXd> md) const = 0;
+  virtual void mass_matrix_second_rate(const double* q, const double* v, const double* w,
+                                       Eigen::Ref<Eigen::MatrixXd> m2) const = 0;
   virtual void nonlinear_forces(const double* q, const double* qd, double* f) const = 0;
   virtual void forward_dynamics(const double* q, const double* qd, const double* u,
                                 double* qdd) const = 0;

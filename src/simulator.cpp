@@ -485,6 +485,15 @@ std::vector<std::pair<std::string, double>> compute_metrics(const TimeSeries& ts
 
 }  // namespace
 
+std::optional<SimulationStatus> status_from_string(std::string_view name) {
+  for (SimulationStatus s : {SimulationStatus::kFinished, SimulationStatus::kCableSlack,
+                             SimulationStatus::kHoistLengthOutOfRange, SimulationStatus::kSwayOutOfRange,
+                             SimulationStatus::kNonFiniteState, SimulationStatus::kStepSizeCollapse,
+                             SimulationStatus::kTooManySteps})
+    if (to_string(s) == name) return s;
+  return std::nullopt;
+}
+
 std::string_view to_string(SimulationStatus status) {
   switch (status) {
     case SimulationStatus::kFinished: return "finished";

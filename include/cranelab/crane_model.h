@@ -80,6 +80,10 @@ class CraneModel {
   // dM/dt along qdot.
   void mass_matrix_rate(const VectorRef& q, const VectorRef& qdot, Eigen::Ref<Eigen::MatrixXd> md,
                         Workspace& ws) const;
+  // The second derivative of M along v and w, sum_ij d^2M/dq_i dq_j v_i w_j (symmetric in v, w;
+  // closed form, for the linearisation at moving states).
+  void mass_matrix_second_rate(const VectorRef& q, const VectorRef& v, const VectorRef& w,
+                               Eigen::Ref<Eigen::MatrixXd> m2) const;
   // K(q) = diag(0, 0, 0, E A Lambda_33 / l).
   void stiffness_matrix(const VectorRef& q, Eigen::Ref<Eigen::MatrixXd> k) const;
   // D = diag(0, 0, c_theta, D_ee), constant.

@@ -42,6 +42,8 @@ enum class SimulationStatus {
   kTooManySteps,
 };
 std::string_view to_string(SimulationStatus status);
+// The status whose to_string is `name` (nullopt if none).
+std::optional<SimulationStatus> status_from_string(std::string_view name);
 
 struct OpenLoopInput {
   Signal f;    // trolley force [N]

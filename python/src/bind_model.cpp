@@ -80,6 +80,15 @@ void bind_model(py::module_& m) {
           },
           py::arg("q"), py::arg("qdot"), note(doc::CraneModel_mass_matrix_rate, "a (dof, dof) array").c_str())
       .def(
+          "mass_matrix_second_rate",
+          [](const CraneModel& c, const Array& q, const Array& v, const Array& w) {
+            Eigen::MatrixXd out(c.dof(), c.dof());
+            c.mass_matrix_second_rate(coords(c, q, "q"), coords(c, v, "v"), coords(c, w, "w"), out);
+            return out;
+          },
+          py::arg("q"), py::arg("v"), py::arg("w"),
+          note(doc::CraneModel_mass_matrix_second_rate, "a (dof, dof) array").c_str())
+      .def(
           "stiffness_matrix",
           [](const CraneModel& c, const Array& q) {
             Eigen::MatrixXd out(c.dof(), c.dof());

@@ -17,13 +17,6 @@ namespace {
 
 constexpr std::string_view kInvalid = "invalid_scenario";
 
-const SimulationStatus kStatuses[] = {
-    SimulationStatus::kFinished,         SimulationStatus::kCableSlack,
-    SimulationStatus::kHoistLengthOutOfRange, SimulationStatus::kSwayOutOfRange,
-    SimulationStatus::kNonFiniteState,   SimulationStatus::kStepSizeCollapse,
-    SimulationStatus::kTooManySteps,
-};
-
 // Records (in run order) as {"run", "sample", "controller" (index), "status", "final_time",
 // "metrics" (runs x metrics), "reason"}.
 py::dict records_to_batch(const std::vector<SweepRecord>& records, std::size_t metrics) {
@@ -84,10 +77,9 @@ std::vector<SweepRecord> batch_to_records(const SweepPlan& plan, const py::dict&
     if (status[i] == kInvalid) {
       r.invalid = true;
     } else {
-      const auto* it = std::find_if(std::begin(kStatuses), std::end(kStatuses),
-                                    [&](SimulationStatus s) { return to_string(s) == status[i]; });
-      if (it == std::end(kStatuses)) throw std::invalid_argument(fmt::format("sweep batch: unknown status '{}'", status[i]));
-      r.status = *it;
+      const auto s = status_from_string(status[i]);
+      if (!s) throw std::invalid_argument(fmt::format("sweep batch: unknown status '{}'", status[i]));
+      r.status = *s;
     }
     for (std::size_t m = 0; m < nm; ++m) r.metrics.push_back(v(static_cast<py::ssize_t>(i), static_cast<py::ssize_t>(m)));
   }

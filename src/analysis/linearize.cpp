@@ -114,16 +114,19 @@ SecondOrderLinearization linearize_second_order(const CraneModel& model, const V
       const VectorXd e = VectorXd::Unit(nd, j) * h;
       out.damping.col(j) -= (quadratic_forces(model, q, qd + e, ws) - quadratic_forces(model, q, qd - e, ws)) / (2 * h);
     }
-    // dQ/dq: fourth-order central differences (error ~ h^4 Q^(5) ~ 1e-12 relative at h = 1e-3;
-    // rounding ~ eps |Q| / h ~ 1e-13 relative).
-    for (int i = 0; i < nd; ++i) {
-      const double hq = i >= coord::kQe ? 1e-6 : 1e-3;  // q_e ~ 1e-3 m
-      auto qs = [&](double t) {
-        VectorXd qq = q;
-        qq(i) += t;
-        return quadratic_forces(model, qq, qd, ws);
-      };
-      out.stiffness.col(i) -= (-qs(2 * hq) + 8 * qs(hq) - 8 * qs(-hq) + qs(-2 * hq)) / (12 * hq);
+    // dQ/dq in closed form: Q = -Mdot qd + 1/2 [qd' dM/dq_l qd]_l, so with M2(v, w) the second
+    // derivative of M along v and w (mass_matrix_second_rate),
+    //   dQ_l/dq_m = -[M2(qd, e_m) qd]_l + 1/2 qd' M2(e_l, e_m) qd.
+    MatrixXd m2(nd, nd);
+    for (int m = 0; m < nd; ++m) {
+      const VectorXd em = VectorXd::Unit(nd, m);
+      model.mass_matrix_second_rate(q, qd, em, m2);
+      VectorXd dq_col = -(m2 * qd);
+      for (int l = 0; l < nd; ++l) {
+        model.mass_matrix_second_rate(q, VectorXd::Unit(nd, l), em, m2);
+        dq_col(l) += 0.5 * qd.dot(m2 * qd);
+      }
+      out.stiffness.col(m) -= dq_col;
     }
   }
   return out;

@@ -26,13 +26,6 @@ namespace {
 
 constexpr std::string_view kInvalid = "invalid_scenario";
 
-const SimulationStatus kStatuses[] = {
-    SimulationStatus::kFinished,         SimulationStatus::kCableSlack,
-    SimulationStatus::kHoistLengthOutOfRange, SimulationStatus::kSwayOutOfRange,
-    SimulationStatus::kNonFiniteState,   SimulationStatus::kStepSizeCollapse,
-    SimulationStatus::kTooManySteps,
-};
-
 std::string quote_csv(std::string_view s) {
   std::string out = "\"";
   for (char c : s) {
@@ -155,10 +148,9 @@ std::optional<SweepRecord> parse_sweep_csv_row(const SweepPlan& plan, std::strin
   if (status == kInvalid) {
     r.invalid = true;
   } else {
-    const auto* it = std::find_if(std::begin(kStatuses), std::end(kStatuses),
-                                  [&](SimulationStatus s) { return to_string(s) == status; });
-    if (it == std::end(kStatuses)) return std::nullopt;
-    r.status = *it;
+    const auto s = status_from_string(status);
+    if (!s) return std::nullopt;
+    r.status = *s;
   }
   r.final_time = r.simulated_time = *final_time;
   for (std::size_t m = 0; m < nm; ++m) {

@@ -77,7 +77,9 @@ TEST(Linearize, PotentialHessianMatchesFiniteDifferencesOfTheModel) {
 
 TEST(Linearize, JacobiansMatchFiniteDifferencesOfForwardDynamics) {
   std::mt19937 rng(kSeed + 1);
-  for (int n : {0, 2}) {
+  // Not N >= 4: there the ill-conditioned mass matrix puts the rounding of forward_dynamics above
+  // what central differences can resolve (1e-4 of a column at N = 5, at rest as well as moving).
+  for (int n : {0, 1, 2}) {
     const CraneModel m(plant(n));
     CraneModel::Workspace ws = m.make_workspace();
     const int nd = m.dof();
@@ -117,6 +119,79 @@ TEST(Linearize, JacobiansMatchFiniteDifferencesOfForwardDynamics) {
         const VectorXd fd = (rhs(x, up) - rhs(x, um)) / 2.0;  // exact: F is affine in u
         EXPECT_LT((lin.b.col(j) - fd).cwiseAbs().maxCoeff(), 1e-9 * fd.cwiseAbs().maxCoeff());
       }
+    }
+  }
+}
+
+TEST(Linearize, SecondDerivativeOfTheMassMatrixMatchesDifferencesOfItsRate) {
+  std::mt19937 rng(kSeed + 2);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int n : {0, 1, 2, 5}) {
+    const CraneModel m(plant(n));
+    CraneModel::Workspace ws = m.make_workspace();
+    const int nd = m.dof();
+    for (int k = 0; k < 10; ++k) {
+      VectorXd q, qd;
+      random_state(rng, m, q, qd);
+      VectorXd v(nd), w(nd);
+      for (int i = 0; i < nd; ++i) {
+        v(i) = (i < 3 ? 1.0 : 1e-3) * u(rng);
+        w(i) = (i < 3 ? 1.0 : 1e-3) * u(rng);
+      }
+      MatrixXd m2(nd, nd), m2t(nd, nd), mp(nd, nd), mm(nd, nd);
+      m.mass_matrix_second_rate(q, v, w, m2);
+      m.mass_matrix_second_rate(q, w, v, m2t);
+      EXPECT_LT((m2 - m2t).norm(), 1e-12 * (m2.norm() + 1.0)) << "N " << n << ": not symmetric in (v, w)";
+      EXPECT_LT((m2 - m2.transpose()).norm(), 1e-12 * (m2.norm() + 1.0));
+      // d/ds mass_matrix_rate(q + s w, v) at s = 0; M is smooth, central differences: h^2 error.
+      const double h = 1e-5;
+      m.mass_matrix_rate(q + h * w, v, mp, ws);
+      m.mass_matrix_rate(q - h * w, v, mm, ws);
+      const MatrixXd fd = (mp - mm) / (2 * h);
+      EXPECT_LT((m2 - fd).cwiseAbs().maxCoeff(), 1e-7 * (fd.cwiseAbs().maxCoeff() + 1e-3))
+          << "N " << n << "\n" << m2 << "\nFD\n" << fd;
+    }
+  }
+}
+
+TEST(Linearize, VelocityForceDerivativeMatchesHigherOrderDifferencesOfTheModel) {
+  // dQ/dq, the term that is zero at rest, against fourth-order differences of f_non itself: the
+  // closed form must agree to the differences' own accuracy (~1e-10 relative).
+  std::mt19937 rng(kSeed + 3);
+  for (int n : {0, 2, 5}) {
+    const CraneModel m(plant(n));
+    CraneModel::Workspace ws = m.make_workspace();
+    const int nd = m.dof();
+    auto qforces = [&](const VectorXd& q, const VectorXd& qd) {
+      VectorXd f(nd), f0(nd);
+      m.nonlinear_forces(q, qd, f, ws);
+      m.nonlinear_forces(q, VectorXd::Zero(nd), f0, ws);
+      return VectorXd(f - f0);
+    };
+    for (int k = 0; k < 10; ++k) {
+      VectorXd q, qd;
+      random_state(rng, m, q, qd);
+      const SecondOrderLinearization at_rest = linearize_second_order(m, q, VectorXd::Zero(nd), Eigen::Vector2d(0, 0));
+      const SecondOrderLinearization moving = linearize_second_order(m, q, qd, Eigen::Vector2d(0, 0));
+      // K_lin(moving) - K_lin(rest) = [dM/dq_i (qdd_moving - qdd_rest)]_i - dQ/dq.
+      MatrixXd dm(nd, nd), expected(nd, nd);
+      for (int i = 0; i < nd; ++i) {
+        // Q is a polynomial of degree <= 2 in q_e (over powers of l): a step of 1e-4 m (a tenth of
+        // the stretch) has no truncation error worth the name, while 1e-6 m would leave a rounding
+        // error of eps |Q| / h ~ 1e-7.
+        const double hq = i >= 3 ? 1e-4 : 1e-3;
+        auto qs = [&](double t) {
+          VectorXd qq = q;
+          qq(i) += t;
+          return qforces(qq, qd);
+        };
+        const VectorXd dq_fd = (-qs(2 * hq) + 8 * qs(hq) - 8 * qs(-hq) + qs(-2 * hq)) / (12 * hq);
+        m.mass_matrix_rate(q, VectorXd::Unit(nd, i), dm, ws);
+        expected.col(i) = dm * (moving.qddot - at_rest.qddot) - dq_fd;
+      }
+      const MatrixXd got = moving.stiffness - at_rest.stiffness;
+      EXPECT_LT((got - expected).cwiseAbs().maxCoeff(), 1e-8 * (expected.cwiseAbs().maxCoeff() + 1.0))
+          << "N " << n << "\n" << got << "\nFD\n" << expected;
     }
   }
 }

@@ -186,3 +186,16 @@ def test_rigid_reduction_matches_model():
     for phi, theta in [(5.0, 0.0), (20.0, 0.4), (40.0, -1.0)]:
         red = cranelab.rigid_reduction(p, phi, theta, [0.1, 0.2, 0.3])
         np.testing.assert_allclose(red["mass"], m.mass_matrix([0.0, phi, theta]), rtol=1e-12, atol=1e-9)
+
+
+def test_mass_matrix_second_rate_is_the_derivative_of_the_rate():
+    m = cranelab.CraneModel({"modes": 2, "cable_damping_ratio": 0.02})
+    q = np.array(m.hanging_equilibrium(12.0).q)
+    q[0], q[2] = 0.2, 0.3
+    v = np.array([0.4, -0.3, 0.7, 1e-3, -2e-3])
+    w = np.array([-0.2, 0.5, 0.1, -1e-3, 1e-3])
+    m2 = m.mass_matrix_second_rate(q, v, w)
+    np.testing.assert_allclose(m2, m.mass_matrix_second_rate(q, w, v), rtol=1e-12, atol=1e-12)
+    h = 1e-5
+    fd = (m.mass_matrix_rate(q + h * w, v) - m.mass_matrix_rate(q - h * w, v)) / (2 * h)
+    np.testing.assert_allclose(m2, fd, rtol=1e-6, atol=1e-7 * np.abs(fd).max())

@@ -7,8 +7,9 @@
 //   K_lin = H_V + [dM/dq_i qdd0]_i - dQ/dq,   C_lin = D - dQ/dqd,
 // H_V the Hessian of V (closed form, potential_hessian()), dM/dq_i from CraneModel::
 // mass_matrix_rate along e_i (exact), dQ/dqd by polarisation of the quadratic Q (exact up to
-// rounding). dQ/dq is zero at qd = 0 (every analysis here linearises at rest); otherwise it is a
-// fourth-order central difference, the only approximated term.
+// rounding), dQ/dq from the closed-form second derivatives of M (CraneModel::
+// mass_matrix_second_rate): dQ_l/dq_m = -[M2(qd, e_m) qd]_l + 1/2 qd' M2(e_l, e_m) qd. No term is
+// a finite difference; at qd = 0 (every analysis here) dQ/dq vanishes.
 //
 // Boundary conditions, per actuated coordinate (trolley x_a, winch phi):
 //   kFree:    the coordinate moves under its input (f or tau), which stays in the input vector;
