@@ -76,7 +76,9 @@ int main(int argc, char** argv) {
     sub.values.resize(static_cast<std::size_t>(sub.samples));
     for (int r = 0; r < repeats; ++r) {
       const auto t0 = Clock::now();
-      (void)cranelab::run_sweep(sub, {.threads = cores});
+      cranelab::SweepOptions options;
+      options.threads = cores;
+      (void)cranelab::run_sweep(sub, options);
       pool_wall.push_back(seconds_since(t0));
     }
     double sub_simulated = simulated * static_cast<double>(sub.runs()) / std::max(n, 1);

@@ -402,6 +402,48 @@ def thesis_section_html(out_dir: Path, entries, run_anchor):
     return parts
 
 
+def sweeps_section_html(out_dir: Path):
+    """The robustness sweeps under OUT_DIR/sweeps/ (cranelab sweep): status counts per controller,
+    the median and 5-95 % range of each metric, and the sweep's plots (scripts/plot_sweep.py)."""
+    esc = html.escape
+    parts = []
+    for summary_path in sorted((out_dir / "sweeps").glob("*/summary.json")):
+        s = json.loads(summary_path.read_text())
+        rel = os.path.relpath(summary_path.parent, out_dir)
+        if not parts:
+            parts.append("<h2 id=\"sweeps\">Robustness sweeps</h2>")
+        parts.append(f"<h3>{esc(s['sweep'])}</h3>")
+        if s.get("description"):
+            parts.append(f"<p>{esc(s['description'])}</p>")
+        factors = ", ".join(f["name"] for f in s["factors"])
+        parts.append(f"<p>{s['samples']} sampled cranes ({esc(s['design'])}, seed {s['seed']}; factors: "
+                     f"{esc(factors)}) x {len(s['controllers'])} controllers. Files: "
+                     f"<a href=\"{esc(rel)}/runs.csv\">runs.csv</a>, "
+                     f"<a href=\"{esc(rel)}/summary.csv\">summary.csv</a>, "
+                     f"<a href=\"{esc(rel)}/paired.csv\">paired.csv</a>.</p>")
+        parts.append("<table><tr><th>controller</th><th>status counts</th></tr>")
+        for c in s["controllers"]:
+            counts = ", ".join(f"{k} {v}" for k, v in sorted(s["status_counts"].get(c, {}).items()))
+            parts.append(f"<tr><td>{esc(c)}</td><td>{esc(counts)}</td></tr>")
+        parts.append("</table><table><tr><th>metric</th>"
+                     + "".join(f"<th>{esc(c)}: median [5 %, 95 %]</th>" for c in s["controllers"]) + "</tr>")
+        stats = {(m["controller"], m["metric"]): m for m in s["summary"]}
+        for metric in s["metrics"]:
+            cells = []
+            for c in s["controllers"]:
+                m = stats.get((c, metric), {})
+                vals = [m.get(k) for k in ("median", "q05", "q95")]
+                ok = all(isinstance(v, (int, float)) and np.isfinite(v) for v in vals)
+                cells.append(f"<td class=n>{vals[0]:.4g} [{vals[1]:.4g}, {vals[2]:.4g}]</td>" if ok else "<td>-</td>")
+            parts.append(f"<tr><td>{esc(metric)}</td>{''.join(cells)}</tr>")
+        parts.append("</table><div class=figs>")
+        for name in ("status.png", "distributions.png", "paired_differences.png"):
+            if (summary_path.parent / "plots" / name).is_file():
+                parts.append(f"<figure><img src=\"{esc(rel)}/plots/{name}\" alt=\"{esc(name)}\"></figure>")
+        parts.append("</div>")
+    return parts
+
+
 def write_index(out_dir: Path, runs, figures, thesis_entries=None):
     esc = html.escape
     parts = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">",
@@ -415,6 +457,7 @@ def write_index(out_dir: Path, runs, figures, thesis_entries=None):
              "<h1>cranelab demo results</h1>",
              f"<p>{len(runs)} run(s) under <code>{esc(str(out_dir))}</code>. "
              "<a href=\"#thesis\">Thesis figures</a>, <a href=\"#summary\">summary</a>, "
+             "<a href=\"#sweeps\">robustness sweeps</a>, "
              "then every run. Energy residual: "
              "E(T) - E(0) - W_in + W_diss from summary.json; max |residual| over all rows from "
              "timeseries.csv.</p>",
@@ -450,6 +493,7 @@ def write_index(out_dir: Path, runs, figures, thesis_entries=None):
                 + "".join(f"<td class=n>{metric_text(run, k, f)}</td>" for k, _, f in METRICS_HTML)
                 + "</tr>")
         parts.append("</table>")
+    parts += sweeps_section_html(out_dir)
     for run in runs:
         s = run.summary
         rel = os.path.relpath(run.dir, out_dir)
