@@ -97,6 +97,10 @@ struct SweepPlan {
 SweepPlan load_sweep(const std::filesystem::path& path);
 SweepPlan parse_sweep(std::string_view toml_text, std::string_view source_name,
                       const std::filesystem::path& base_dir);
+// The same from an already parsed document (a Python dict); nodes without a source position are
+// reported without a line.
+SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name,
+                           const std::filesystem::path& base_dir);
 
 // The scenario of run k, as simulate_scenario takes it. Throws SweepError if the sampled values
 // make the scenario invalid (e.g. a negative mass from a too wide range).

@@ -10,8 +10,10 @@ task rebuilding the plan from the sweep file's text once per worker process.
 
 from __future__ import annotations
 
+import copy
 import functools
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -47,7 +49,12 @@ class SweepResult:
 
 
 def _load_plan(sweep, base_dir):
-    """A SweepPlan, and the (text, name, base_dir) a Dask worker rebuilds it from."""
+    """A SweepPlan, and the spec a Dask worker rebuilds it from: (text, name, base_dir) for a file
+    or TOML text, ("<dict>", document, base_dir) for a dict."""
+    if isinstance(sweep, Mapping):
+        document = copy.deepcopy(dict(sweep))
+        spec = ("<dict>", _Frozen(document), os.path.abspath(base_dir or "."))
+        return _cranelab._sweep_from_dict(document, "<dict>", spec[2]), spec
     if isinstance(sweep, _cranelab.SweepPlan):
         path = sweep.source
         if not os.path.isfile(path):
@@ -66,8 +73,24 @@ def _load_plan(sweep, base_dir):
     return _cranelab.parse_sweep(*spec), spec
 
 
+class _Frozen:
+    """A sweep document carried in a Dask task: hashable by its repr, for the worker's plan cache."""
+
+    def __init__(self, document):
+        self.document = document
+        self._key = repr(document)
+
+    def __hash__(self):
+        return hash(self._key)
+
+    def __eq__(self, other):
+        return isinstance(other, _Frozen) and self._key == other._key
+
+
 @functools.lru_cache(maxsize=8)
 def _worker_plan(spec):
+    if isinstance(spec[1], _Frozen):
+        return _cranelab._sweep_from_dict(spec[1].document, spec[0], spec[2])
     return _cranelab.parse_sweep(*spec)
 
 
@@ -114,8 +137,8 @@ def sweep(sweep, output=None, *, client=None, threads=0, batch_size=None, resume
           base_dir=None):
     """Runs a sweep; returns a SweepResult.
 
-    sweep: a sweep file's path, its TOML text (then `base` is relative to base_dir, default the
-    working directory) or a SweepPlan loaded from a file. output: a results directory (runs.csv,
+    sweep: a sweep file's path, its TOML text or a dict shaped like the file (then `base` is
+    relative to base_dir, default the working directory), or a SweepPlan loaded from a file. output: a results directory (runs.csv,
     summary.json, summary.csv, paired.csv; resumable as `cranelab sweep -o`), or None to keep the
     results in memory only. client: a dask.distributed.Client to run on (None: this machine's C++
     thread pool with `threads` threads, 0 = every core). batch_size: runs per Dask task (default:

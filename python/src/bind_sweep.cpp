@@ -184,6 +184,14 @@ void bind_sweep(py::module_& m) {
         py::arg("text"), py::arg("name") = "<string>", py::arg("base_dir") = ".",
         with_note(doc::load_sweep, "Python: base_dir is the directory `base` is relative to.").c_str());
 
+  m.def("_sweep_from_dict",
+        [](const py::dict& document, const std::string& name, const std::filesystem::path& base_dir) {
+          const toml::table root = table_from_mapping(document, "");
+          return std::make_shared<SweepPlan>(sweep_from_table(root, name, base_dir));
+        },
+        py::arg("document"), py::arg("name") = "<dict>", py::arg("base_dir") = ".",
+        with_note(doc::load_sweep, "Python: cranelab.sweep() calls this for a dict.").c_str());
+
   m.def("run_sweep_items",
         [](const SweepPlan& p, int begin, int end) {
           std::vector<SweepRecord> records;

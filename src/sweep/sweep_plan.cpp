@@ -248,6 +248,13 @@ SweepPlan parse_sweep(std::string_view toml_text, std::string_view source_name,
     throw SweepError(fmt::format("{}:{}: TOML syntax error (column {}): {}", source, e.source().begin.line,
                                  e.source().begin.column, e.description()));
   }
+  return sweep_from_table(root, source, base_dir);
+}
+
+SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name,
+                           const std::filesystem::path& base_dir) {
+  const std::string source(source_name.empty() ? "<string>" : source_name);
+  const SweepReader rd(source);
   rd.check_keys(root, "", {"description", "base", "unset", "set", "design", "factor", "controller", "metrics", "summary"});
 
   SweepPlan plan;

@@ -146,3 +146,22 @@ def test_errors_are_value_errors_naming_the_key(tmp_path):
     cranelab.SweepWriter(plan, str(other)).append(plan, cranelab._cranelab.run_sweep_items(plan, 0, 2))
     with pytest.raises(ValueError, match="another sweep plan"):
         cranelab.sweep(SWEEP.replace("seed = 11", "seed = 12"), other)
+
+
+def test_a_dict_sweep_gives_the_file_sweep_rows(sweep_file, cli_dir, client, tmp_path):
+    import tomllib
+
+    document = tomllib.loads(SWEEP)
+    local = cranelab.sweep(document, tmp_path / "dict")
+    from_file = cranelab.sweep(sweep_file)
+    # The same rows; only the reasons of rejected samples name another source ("<dict>").
+    for key in from_file.runs:
+        if key != "reason":
+            np.testing.assert_array_equal(local.runs[key], from_file.runs[key])
+    assert all(r.startswith("<dict>") for r in local.runs["reason"][local.runs["status"] == "invalid_scenario"])
+    assert local.plan.fingerprint == from_file.plan.fingerprint
+    remote = cranelab.sweep(document, client=client, batch_size=4)
+    np.testing.assert_array_equal(remote.runs["peak_abs_f"], local.runs["peak_abs_f"])
+    document["design"]["samples"] = -1
+    with pytest.raises(ValueError, match=r"design.samples = -1"):
+        cranelab.sweep(document)
