@@ -3,8 +3,8 @@
 run R times through the CLI; the table gives the median of summary.json's wall_time_s (the
 simulation alone, without loading and writing), the real-time factor (simulated s / wall s), steps
 and RHS evaluations, and the accuracy: the largest payload position difference, over the rows,
-against the same scenario rerun with its tolerances tightened 1000x (same integrator; for sampled
-runs, whose inputs are held, the hold is unchanged).
+against the same scenario rerun with its tolerances tightened 1000x, or for fixed-step rk4 its step
+divided by 8 (same integrator; for sampled runs, whose inputs are held, the hold is unchanged).
 
     /usr/bin/python3 bench/thesis_runs.py build/cranelab [--repeats 5] [--only STEM ...]
 """
@@ -39,6 +39,9 @@ def tightened(text):
     def scale(m):
         return f"{m.group(1)} = {float(m.group(2)) * 1e-3:g}"
     text = re.sub(r"^(rtol|atol)\s*=\s*([0-9.eE+-]+)", scale, text, flags=re.M)
+    # A fixed-step rk4 run: the reference takes 8x smaller steps (4th order: ~4000x less error).
+    text = re.sub(r"^fixed_step\s*=\s*([0-9.eE+-]+)", lambda m: f"fixed_step = {float(m.group(1)) / 8:g}",
+                  text, flags=re.M)
     return re.sub(r"^(\[simulation\])", r"\1\nmax_steps = 100000000", text, count=1, flags=re.M) \
         if "max_steps" not in text else text
 
@@ -53,7 +56,7 @@ def main():
     if a.only:
         files = [f for f in files if f.stem in a.only]
     tmp = Path(tempfile.mkdtemp(prefix="thesis_runs_"))
-    print("| scenario | integrator | mode | duration [s] | wall [ms] (median of %d) | x real time | steps | RHS evaluations | max payload error vs 1000x tighter [m] | status |" % a.repeats)
+    print("| scenario | integrator | mode | duration [s] | wall [ms] (median of %d) | x real time | steps | RHS evaluations | max payload error vs 1000x tighter (rk4: h/8) [m] | status |" % a.repeats)
     print("|---|---|---|---:|---:|---:|---:|---:|---:|---|")
     for f in files:
         walls = []
