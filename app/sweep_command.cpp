@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <string>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -71,7 +72,8 @@ std::string render_plots(const SweepArgs& args, const fs::path& dir) {
                                       (dir / "plot.log").string());
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
-    fmt::print(stderr, "cranelab: warning: sweep plotting failed (exit {}), see {}\n", rc, (dir / "plot.log").string());
+    fmt::print(stderr, "cranelab: warning: sweep plotting failed (exit {}), see {}\n",
+               WIFEXITED(rc) ? WEXITSTATUS(rc) : rc, (dir / "plot.log").string());
     return "failed";
   }
   return "written";
@@ -82,16 +84,12 @@ std::string render_plots(const SweepArgs& args, const fs::path& dir) {
 int run_sweep_command(const SweepArgs& args) {
   const SweepPlan plan = load_sweep(args.sweep);
   const fs::path dir = args.output_dir.empty() ? fs::path("out") / "sweeps" / plan.name : fs::path(args.output_dir);
-  if (args.fresh) {
-    std::error_code ec;
-    for (const char* f : {"runs.csv.partial", "runs.csv.partial.plan", "runs.csv", "plan.fingerprint"})
-      fs::remove(dir / f, ec);
-  }
 
   Progress progress(args.quiet);
   SweepOptions options;
   options.threads = args.threads;
   options.output = dir;
+  options.resume = !args.fresh;  // --fresh: the writer removes the rows of earlier calls
   options.stop = &g_stop;
   options.progress = [&progress](int done, int total, int failures) { progress(done, total, failures); };
   std::signal(SIGINT, on_interrupt);

@@ -127,6 +127,10 @@ struct SweepOptions {
   bool resume = true;              // continue from DIR/runs.csv.partial if it matches the plan
   // Called from the writing thread after each committed batch of rows: (done, total, failures).
   std::function<void(int, int, int)> progress;
+  // Called from the writing thread at least every 200 ms (e.g. to check for a Python signal). An
+  // exception from progress or poll stops the sweep: the runs in flight are committed, then it is
+  // rethrown.
+  std::function<void()> poll;
   const std::atomic<bool>* stop = nullptr;  // set to stop early (in-flight runs are kept)
 };
 
@@ -173,6 +177,7 @@ SweepOutcome run_sweep(const SweepPlan& plan, const SweepOptions& options);
 struct MetricSummary {
   std::string controller, metric;
   int finished = 0, failed = 0;
+  int values = 0;                   // finished runs with a finite value (NaN and inf left out)
   double mean = 0, std = 0, min = 0, q05 = 0, q25 = 0, median = 0, q75 = 0, q95 = 0, max = 0;
 };
 struct PairedDifference {

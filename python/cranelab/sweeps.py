@@ -11,7 +11,6 @@ task rebuilding the plan from the sweep file's text once per worker process.
 from __future__ import annotations
 
 import copy
-import functools
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -49,12 +48,13 @@ class SweepResult:
 
 
 def _load_plan(sweep, base_dir):
-    """A SweepPlan, and the spec a Dask worker rebuilds it from: (text, name, base_dir) for a file
-    or TOML text, ("<dict>", document, base_dir) for a dict."""
+    """A SweepPlan, and the spec a Dask worker rebuilds it from: (kind, source, base_dir,
+    fingerprint) with kind "text" (source: TOML text, name) or "dict" (source: the document)."""
     if isinstance(sweep, Mapping):
         document = copy.deepcopy(dict(sweep))
-        spec = ("<dict>", _Frozen(document), os.path.abspath(base_dir or "."))
-        return _cranelab._sweep_from_dict(document, "<dict>", spec[2]), spec
+        base = os.path.abspath(base_dir or ".")
+        plan = _cranelab._sweep_from_dict(document, "<dict>", base)
+        return plan, ("dict", (document, "<dict>"), base, plan.fingerprint)
     if isinstance(sweep, _cranelab.SweepPlan):
         path = sweep.source
         if not os.path.isfile(path):
@@ -65,33 +65,34 @@ def _load_plan(sweep, base_dir):
     if "\n" not in sweep and os.path.exists(sweep):
         with open(sweep, encoding="utf-8") as f:
             text = f.read()
-        spec = (text, sweep, os.path.dirname(os.path.abspath(sweep)))
+        source, base = (text, sweep), os.path.dirname(os.path.abspath(sweep))
     else:
         if "\n" not in sweep and sweep.endswith(".toml"):
             raise ValueError(f"{sweep}: cannot open the sweep file: no such file")
-        spec = (sweep, "<string>", os.path.abspath(base_dir or "."))
-    return _cranelab.parse_sweep(*spec), spec
+        source, base = (sweep, "<string>"), os.path.abspath(base_dir or ".")
+    plan = _cranelab.parse_sweep(source[0], source[1], base)
+    return plan, ("text", source, base, plan.fingerprint)
 
 
-class _Frozen:
-    """A sweep document carried in a Dask task: hashable by its repr, for the worker's plan cache."""
-
-    def __init__(self, document):
-        self.document = document
-        self._key = repr(document)
-
-    def __hash__(self):
-        return hash(self._key)
-
-    def __eq__(self, other):
-        return isinstance(other, _Frozen) and self._key == other._key
+# Per worker process: the plans of recent sweeps, by fingerprint (which covers the base scenario's
+# contents, so an edited base file is a new plan, never a stale cached one).
+_plans = {}
 
 
-@functools.lru_cache(maxsize=8)
 def _worker_plan(spec):
-    if isinstance(spec[1], _Frozen):
-        return _cranelab._sweep_from_dict(spec[1].document, spec[0], spec[2])
-    return _cranelab.parse_sweep(*spec)
+    kind, source, base, fingerprint = spec
+    plan = _plans.get(fingerprint)
+    if plan is None:
+        plan = (_cranelab._sweep_from_dict(*source, base) if kind == "dict"
+                else _cranelab.parse_sweep(source[0], source[1], base))
+        if plan.fingerprint != fingerprint:
+            raise ValueError(f"sweep {plan.name}: this worker builds a different plan (fingerprint "
+                             f"{plan.fingerprint}) from the client's ({fingerprint}); the base scenario "
+                             f"{plan.base_path} differs between them")
+        if len(_plans) >= 8:
+            _plans.pop(next(iter(_plans)))
+        _plans[fingerprint] = plan
+    return plan
 
 
 def _run_batch(spec, begin, end):

@@ -94,6 +94,7 @@ py::dict summary_to_dict(const SweepSummary& s) {
     d["metric"] = m.metric;
     d["finished"] = m.finished;
     d["failed"] = m.failed;
+    d["values"] = m.values;
     d["mean"] = m.mean;
     d["std"] = m.std;
     d["min"] = m.min;
@@ -215,9 +216,15 @@ void bind_sweep(py::module_& m) {
           if (!progress.is_none()) {
             o.progress = [progress](int done, int total, int failures) {
               py::gil_scoped_acquire acquire;
-              progress(done, total, failures);
+              progress(done, total, failures);  // an exception stops the sweep and is raised
             };
           }
+          // Ctrl-C (or any pending Python signal) stops the sweep: the runs in flight are written,
+          // then KeyboardInterrupt is raised; the partial directory resumes.
+          o.poll = [] {
+            py::gil_scoped_acquire acquire;
+            if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+          };
           SweepOutcome out;
           {
             py::gil_scoped_release release;

@@ -18,6 +18,13 @@ double unit_uniform(std::uint64_t& state);                     // [0, 1), 53 bit
 std::uint64_t bounded(std::uint64_t& state, std::uint64_t n);  // [0, n), unbiased
 }  // namespace sweep_detail
 
+struct SweepPlan;
+
+// The scenario of `controller` with the factors set to `values` (one per factor); rig noise seeded
+// by noise_sample. sweep_scenario is this with a sample's design values. Throws SweepError.
+Scenario scenario_with_values(const SweepPlan& plan, int controller, const std::vector<double>& values,
+                              const std::string& label, std::uint64_t noise_sample = 0);
+
 // The metric names a closed-loop run of this scenario reports, in order.
 std::vector<std::string> closed_loop_metric_names(const Scenario& scenario);
 

@@ -12,6 +12,7 @@
 #include "cranelab/controllers/sliding_mode.h"
 #include "cranelab/scenario_table.h"
 #include "cranelab/sweep.h"
+#include "cranelab/version.h"
 #include "sweep_internal.h"
 
 namespace cranelab {
@@ -98,7 +99,8 @@ std::optional<KeyPath> parse_key(std::string_view key) {
   if (const auto lb = rest.find('['); lb != std::string_view::npos) {
     if (rest.back() != ']' || lb + 2 > rest.size() - 1) return std::nullopt;
     const std::string digits(rest.substr(lb + 1, rest.size() - lb - 2));
-    if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit)) return std::nullopt;
+    if (digits.empty() || digits.size() > 6 || !std::all_of(digits.begin(), digits.end(), ::isdigit))
+      return std::nullopt;
     p.index = std::stoi(digits);
     rest = rest.substr(0, lb);
   }
@@ -197,6 +199,10 @@ std::vector<double> grid_points(const SweepFactor& f, double base_value) {
       out.push_back(std::exp(std::log(f.low) + u * (std::log(f.high) - std::log(f.low))));
     else out.push_back(base_value * (f.low + u * (f.high - f.low)));
   }
+  if (f.kind == SweepFactor::Kind::kLogRange) {  // the ends exactly, not through exp(log(.))
+    out.front() = f.low;
+    out.back() = f.high;
+  }
   return out;
 }
 
@@ -228,7 +234,8 @@ void set_factor_value(toml::table& t, const std::string& key, double v, bool sca
       a->replace(a->begin() + path.index, static_cast<int64_t>(v));
     else
       a->replace(a->begin() + path.index, v);
-  } else if (existing != nullptr && existing->is_integer() && std::floor(v) == v) {
+  } else if ((existing == nullptr || existing->is_integer()) && std::floor(v) == v && std::abs(v) < 9e15) {
+    // An integer key keeps integers; so does an absent one (number keys accept integers too).
     tab->insert_or_assign(path.parts.back(), static_cast<int64_t>(v));
   } else {
     tab->insert_or_assign(path.parts.back(), v);
@@ -406,9 +413,29 @@ SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name
       } else if (plan.design == "grid" && f.kind != SweepFactor::Kind::kLevels) {
         rd.fail(ft, fmt::format("factor[{}] (key \"{}\"): the grid design needs grid_levels (integer >= 2) or levels", i, f.key));
       }
-      for (const SweepFactor& other : plan.factors)
-        if (other.key == f.key || other.name == f.name)
-          rd.fail(key, fmt::format("{}key = \"{}\": the factor (or its name) is given twice", prefix, f.key));
+      if (f.name.empty() || f.name.find_first_of(",\"\n\r") != std::string::npos)
+        rd.fail(ft, fmt::format("{}name = \"{}\": a column name must be non-empty without commas, quotes or "
+                                "newlines", prefix, f.name));
+      for (std::string_view reserved : {"run", "sample", "controller", "status", "final_time", "reason"})
+        if (f.name == reserved)
+          rd.fail(ft, fmt::format("{}name = \"{}\": reserved for a runs.csv column; give the factor another name",
+                                  prefix, f.name));
+      const std::vector<std::string> keys = f.keys();
+      for (std::size_t a = 0; a < keys.size(); ++a)
+        for (std::size_t b = a + 1; b < keys.size(); ++b)
+          if (keys[a] == keys[b]) rd.fail(key, fmt::format("{}key \"{}\" is given twice (key and also)", prefix, keys[a]));
+      for (const SweepFactor& other : plan.factors) {
+        if (other.name == f.name)
+          rd.fail(key, fmt::format("{}name \"{}\": two factors have this name", prefix, f.name));
+        for (const std::string& k : keys)
+          for (const std::string& ok : other.keys())
+            if (k == ok)
+              rd.fail(key, fmt::format("{}key \"{}\" is already set by factor \"{}\"; a key takes one factor",
+                                       prefix, k, other.name));
+      }
+      if (f.kind == SweepFactor::Kind::kScale && !f.also.empty())
+        rd.fail(key, fmt::format("{}: scale with also is ambiguous (whose base value?); give each key its own "
+                                 "factor, or use range for values set on several keys", prefix + "scale"));
       // The key must name a number (or an array entry) the base has, for scale; for the others the
       // scenario's own validation decides (an unknown key fails the trial parse below).
       toml::node* existing = find_node(plan.base, *path);
@@ -421,6 +448,11 @@ SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name
                                  "gives none; set it in [set]", prefix, f.key));
       if (existing != nullptr && !existing->is_number() && !(f.kind == SweepFactor::Kind::kScale && existing->is_array()))
         rd.fail(key, fmt::format("{}key = \"{}\": the base value {} is not a number", prefix, f.key, render(*existing)));
+      if (f.kind == SweepFactor::Kind::kScale && existing != nullptr && existing->is_array())
+        for (const toml::node& e : *existing->as_array())
+          if (!e.is_number())
+            rd.fail(key, fmt::format("{}key = \"{}\": scale multiplies an array of numbers; {} holds {} (a table of "
+                                     "rows cannot be scaled)", prefix, f.key, f.key, render(e)));
       plan.factors.push_back(std::move(f));
     }
   }
@@ -533,13 +565,21 @@ SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name
     else
       std::erase_if(metric_names, [&](const std::string& m) { return std::find(names.begin(), names.end(), m) == names.end(); });
   }
-  if (plan.samples > 0) {
-    for (int c = 0; c < static_cast<int>(plan.controllers.size()); ++c) {
-      try {
-        (void)sweep_scenario(plan, c);  // sample 0
-      } catch (const SweepError& e) {
-        throw SweepError(fmt::format("{} (the first sample; check the factor keys and ranges)", e.what()));
-      }
+  // The trial values: the middle of each factor (levels: the first), so that a misspelt key or a
+  // law's unknown key fails here, while a sampled value the rules reject is a result.
+  std::vector<double> trial;
+  for (const SweepFactor& f : plan.factors) {
+    const auto path = parse_key(f.key);
+    const toml::node* existing = find_node(plan.base, *path);
+    const double base_value = existing == nullptr ? 0.0 : existing->is_array() ? 1.0 : node_number(*existing);
+    trial.push_back(f.kind == SweepFactor::Kind::kLevels ? f.levels.front() : factor_value(f, 0.5, base_value));
+  }
+  for (int c = 0; c < static_cast<int>(plan.controllers.size()); ++c) {
+    try {
+      (void)scenario_with_values(plan, c, trial, fmt::format("{} (controller \"{}\", the middle of every factor)",
+                                                             plan.name, plan.controllers[static_cast<std::size_t>(c)].name));
+    } catch (const SweepError& e) {
+      throw SweepError(fmt::format("{} (check the factor keys and ranges)", e.what()));
     }
   }
 
@@ -559,6 +599,10 @@ SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name
   } else {
     plan.metrics = metric_names;
   }
+
+  for (const SweepFactor& f : plan.factors)
+    if (std::find(plan.metrics.begin(), plan.metrics.end(), f.name) != plan.metrics.end())
+      rd.fail(nullptr, fmt::format("factor name \"{}\" is also a metric's name; give the factor another name", f.name));
 
   // Summary options.
   plan.reference = plan.controllers.front().name;
@@ -583,7 +627,7 @@ SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name
 
   // The fingerprint: everything that changes a run's numbers or the rows' layout.
   std::ostringstream fp;
-  fp << plan.base << '\n' << plan.design << ' ' << plan.seed << ' ' << plan.samples << '\n';
+  fp << kVersion << '\n' << plan.base << '\n' << plan.design << ' ' << plan.seed << ' ' << plan.samples << '\n';
   for (const SweepFactor& f : plan.factors)
     for (const std::string& k : f.keys()) fp << f.name << '=' << k << ';';
   for (const SweepController& c : plan.controllers) fp << '\n' << c.name << '\n' << c.table;
@@ -605,20 +649,16 @@ SweepPlan load_sweep(const std::filesystem::path& path) {
   return parse_sweep(text.str(), path.string(), path.parent_path());
 }
 
-Scenario sweep_scenario(const SweepPlan& plan, int run) {
-  const int controllers = static_cast<int>(plan.controllers.size());
-  if (run < 0 || run >= plan.runs())
-    throw SweepError(fmt::format("{}: run {} is outside 0..{}", plan.source, run, plan.runs() - 1));
-  const int sample = run / controllers, c = run % controllers;
+Scenario scenario_with_values(const SweepPlan& plan, int controller, const std::vector<double>& values,
+                              const std::string& label, std::uint64_t noise_sample) {
   toml::table t = plan.base;
-  t.insert_or_assign("controller", plan.controllers[static_cast<std::size_t>(c)].table);
+  t.insert_or_assign("controller", plan.controllers[static_cast<std::size_t>(controller)].table);
   bool seeds_sensing = false;
   for (std::size_t j = 0; j < plan.factors.size(); ++j) {
     const SweepFactor& f = plan.factors[j];
-    const double v = plan.values[static_cast<std::size_t>(sample)][j];
     for (const std::string& key : f.keys()) {
       if (key == "sensing.seed") seeds_sensing = true;
-      set_factor_value(t, key, v, f.kind == SweepFactor::Kind::kScale, plan.source);
+      set_factor_value(t, key, values[j], f.kind == SweepFactor::Kind::kScale, plan.name);
     }
   }
   // Paired noise: every controller of a sample sees the same sensor noise sequence.
@@ -626,16 +666,28 @@ Scenario sweep_scenario(const SweepPlan& plan, int run) {
     toml::table* sensing = t.get_as<toml::table>("sensing");
     if (sensing != nullptr && sensing->get_as<std::string>("kind") != nullptr &&
         sensing->get_as<std::string>("kind")->get() == "rig") {
-      std::uint64_t s = plan.seed ^ (0x5851f42d4c957f2dull * (static_cast<std::uint64_t>(sample) + 1));
+      std::uint64_t s = plan.seed ^ (0x5851f42d4c957f2dull * (noise_sample + 1));
       sensing->insert_or_assign("seed", static_cast<int64_t>(sweep_detail::splitmix64(s) >> 33));
     }
   }
   try {
-    return scenario_from_table(t, fmt::format("{} (run {}: sample {}, controller \"{}\")", plan.source, run, sample,
-                                              plan.controllers[static_cast<std::size_t>(c)].name));
+    return scenario_from_table(t, label);
   } catch (const ScenarioError& e) {
     throw SweepError(e.what());
   }
+}
+
+Scenario sweep_scenario(const SweepPlan& plan, int run) {
+  const int controllers = static_cast<int>(plan.controllers.size());
+  if (run < 0 || run >= plan.runs())
+    throw SweepError(fmt::format("{}: run {} is outside 0..{}", plan.name, run, plan.runs() - 1));
+  const int sample = run / controllers, c = run % controllers;
+  // Messages name the sweep (its file stem), not its path, so that the rows do not depend on how
+  // the file was named on the command line.
+  return scenario_with_values(plan, c, plan.values[static_cast<std::size_t>(sample)],
+                              fmt::format("{} (run {}: sample {}, controller \"{}\")", plan.name, run, sample,
+                                          plan.controllers[static_cast<std::size_t>(c)].name),
+                              static_cast<std::uint64_t>(sample));
 }
 
 }  // namespace cranelab

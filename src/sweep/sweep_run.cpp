@@ -144,6 +144,8 @@ std::optional<SweepRecord> parse_sweep_csv_row(const SweepPlan& plan, std::strin
   r.sample = r.run / controllers;
   r.controller = r.run % controllers;
   if (*sample != r.sample || f[2] != plan.controllers[static_cast<std::size_t>(r.controller)].name) return std::nullopt;
+  for (std::size_t j = 0; j < nf; ++j)  // the row's factor values are this plan's
+    if (f[3 + j] != fmt::format("{}", plan.values[static_cast<std::size_t>(r.sample)][j])) return std::nullopt;
   const std::string& status = f[3 + nf];
   if (status == kInvalid) {
     r.invalid = true;
@@ -179,7 +181,8 @@ SweepWriter::SweepWriter(const SweepPlan& plan, fs::path dir, bool resume) : pla
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     std::vector<SweepRecord> rows;
     std::size_t pos = text.find('\n');
-    if (pos == std::string::npos || text.substr(0, pos) != header)
+    if (pos == std::string::npos) return {std::move(rows), std::uintmax_t{0}};  // no complete header yet
+    if (text.substr(0, pos) != header)
       throw SweepError(fmt::format("{}: its header is not this sweep's ({}); remove it or choose another output directory",
                                    file.string(), header));
     std::uintmax_t good = pos + 1;
@@ -206,13 +209,21 @@ SweepWriter::SweepWriter(const SweepPlan& plan, fs::path dir, bool resume) : pla
                                   file.string(), found.empty() ? "missing" : found, plan_.fingerprint));
   };
 
-  if (resume && fs::exists(complete) && fs::exists(plan_json)) {
-    const std::string found = stamp_of(plan_json);
+  if (!resume) {
+    // A fresh start: no rows of an earlier call survive, complete or not.
+    for (const fs::path& f : {partial, stamp, complete, plan_json}) fs::remove(f, ec);
+  }
+  // A complete runs.csv of this plan: nothing left to run. Its fingerprint is in plan.fingerprint,
+  // or still in the partial stamp if the previous call stopped between the rename and that write.
+  if (resume && fs::exists(complete) && (fs::exists(plan_json) || fs::exists(stamp))) {
+    const std::string found = stamp_of(fs::exists(plan_json) ? plan_json : stamp);
     if (found != plan_.fingerprint) throw different_plan(complete, found);
     auto [rows, good] = read_rows(complete);
     if (static_cast<int>(rows.size()) == plan_.runs()) {
       records_ = std::move(rows);
-      finished_ = true;  // nothing left to run; finish() rewrites the summary
+      write_file_atomically(plan_json, plan_.fingerprint + "\n");
+      fs::remove(stamp, ec);
+      finished_ = true;  // finish() rewrites the summary
       return;
     }
   }
@@ -221,9 +232,14 @@ SweepWriter::SweepWriter(const SweepPlan& plan, fs::path dir, bool resume) : pla
     if (found != plan_.fingerprint) throw different_plan(partial, found);
     auto [rows, good] = read_rows(partial);
     records_ = std::move(rows);
-    fs::resize_file(partial, good, ec);
-    if (ec) throw SweepError(fmt::format("cannot truncate {}: {}", partial.string(), ec.message()));
-    file_ = std::fopen(partial.c_str(), "ab");
+    if (good == 0) {
+      file_ = std::fopen(partial.c_str(), "wb");
+      if (file_ != nullptr) std::fputs((header + "\n").c_str(), file_);
+    } else {
+      fs::resize_file(partial, good, ec);
+      if (ec) throw SweepError(fmt::format("cannot truncate {}: {}", partial.string(), ec.message()));
+      file_ = std::fopen(partial.c_str(), "ab");
+    }
   } else {
     write_file_atomically(stamp, plan_.fingerprint + "\n");
     file_ = std::fopen(partial.c_str(), "wb");
@@ -317,7 +333,7 @@ SweepOutcome run_sweep(const SweepPlan& plan, const SweepOptions& options) {
   int commit = first, failures = 0;
   if (writer)
     for (const SweepRecord& r : writer->records()) failures += (r.invalid || r.status != SimulationStatus::kFinished);
-  std::exception_ptr write_error;
+  std::exception_ptr write_error, callback_error;
   while (true) {
     std::vector<SweepRecord> batch;
     bool finished_claims;
@@ -346,7 +362,24 @@ SweepOutcome run_sweep(const SweepPlan& plan, const SweepOptions& options) {
         }
       }
       committed.insert(committed.end(), std::make_move_iterator(batch.begin()), std::make_move_iterator(batch.end()));
-      if (options.progress) options.progress(commit, total, failures);
+      if (options.progress && !callback_error) {
+        try {
+          options.progress(commit, total, failures);
+        } catch (...) {
+          callback_error = std::current_exception();
+        }
+      }
+    }
+    if (options.poll && !callback_error) {
+      try {
+        options.poll();
+      } catch (...) {
+        callback_error = std::current_exception();
+      }
+    }
+    if (callback_error) {
+      std::lock_guard lock(mutex);
+      next = total;  // stop claiming; the runs in flight are still committed
     }
     // Everything claimed is done; a stopped sweep may leave finished runs after a gap uncommitted
     // (they are run again on resume, which gives the same rows).
@@ -354,6 +387,7 @@ SweepOutcome run_sweep(const SweepPlan& plan, const SweepOptions& options) {
   }
   pool.clear();
   if (write_error) std::rethrow_exception(write_error);
+  if (callback_error) std::rethrow_exception(callback_error);
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   out.complete = commit == total;
   if (writer) {

@@ -66,6 +66,7 @@ SweepSummary summarize_sweep(const SweepPlan& plan, const std::vector<SweepRecor
         if (std::isfinite(r->metrics[m])) v.push_back(r->metrics[m]);
       }
       std::sort(v.begin(), v.end());
+      ms.values = static_cast<int>(v.size());
       if (v.empty()) {
         ms.mean = ms.std = ms.min = ms.q05 = ms.q25 = ms.median = ms.q75 = ms.q95 = ms.max = kNaN;
       } else {
@@ -173,25 +174,26 @@ void write_sweep_summary(const SweepPlan& plan, const std::vector<SweepRecord>& 
   j.insert("metrics", metrics);
   toml::table counts;
   for (const auto& [key, n] : s.status_counts) {
-    const auto slash = key.find('/');
+    const auto slash = key.rfind('/');  // statuses have no '/'; controller names may
     const std::string c = key.substr(0, slash), st = key.substr(slash + 1);
     if (!counts.contains(c)) counts.insert(c, toml::table{});
     counts.get_as<toml::table>(c)->insert(st, n);
   }
   j.insert("status_counts", counts);
   toml::array summary, paired;
-  std::string csv = "controller,metric,finished,failed,mean,std,min,q05,q25,median,q75,q95,max\n";
+  std::string csv = "controller,metric,finished,failed,values,mean,std,min,q05,q25,median,q75,q95,max\n";
   for (const MetricSummary& m : s.metrics) {
     toml::table t;
     t.insert("controller", m.controller);
     t.insert("metric", m.metric);
     t.insert("finished", m.finished);
     t.insert("failed", m.failed);
+    t.insert("values", m.values);
     for (auto [k, v] : {std::pair{"mean", m.mean}, {"std", m.std}, {"min", m.min}, {"q05", m.q05}, {"q25", m.q25},
                         {"median", m.median}, {"q75", m.q75}, {"q95", m.q95}, {"max", m.max}})
       t.insert(k, v);
     summary.push_back(t);
-    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", m.controller, m.metric, m.finished, m.failed, m.mean,
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", m.controller, m.metric, m.finished, m.failed, m.values, m.mean,
                        m.std, m.min, m.q05, m.q25, m.median, m.q75, m.q95, m.max);
   }
   std::string pcsv = "controller,reference,metric,pairs,mean_difference,ci_low,ci_high\n";

@@ -165,3 +165,45 @@ def test_a_dict_sweep_gives_the_file_sweep_rows(sweep_file, cli_dir, client, tmp
     document["design"]["samples"] = -1
     with pytest.raises(ValueError, match=r"design.samples = -1"):
         cranelab.sweep(document)
+
+
+def test_ctrl_c_stops_a_local_sweep_and_it_resumes(tmp_path):
+    import os
+    import signal
+    import threading
+
+    big = SWEEP.replace("samples = 6", "samples = 3000")
+    out = tmp_path / "interrupted"
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            cranelab.sweep(big, out, threads=2)
+    finally:
+        timer.cancel()
+    assert (out / "runs.csv.partial").exists() and not (out / "runs.csv").exists()
+    rows = len((out / "runs.csv.partial").read_text().splitlines()) - 1
+    assert 0 < rows < 6000
+    # A progress callback that raises stops it as well; the exception reaches the caller.
+    def stop(done, total, failures):
+        raise RuntimeError("enough")
+
+    with pytest.raises(RuntimeError, match="enough"):
+        cranelab.sweep(big, out, threads=2, progress=stop)
+    resumed = cranelab.sweep(big, out, threads=2)
+    assert resumed.complete and resumed.resumed >= rows
+
+
+def test_dask_workers_see_an_edited_base_scenario(client, tmp_path):
+    base = tmp_path / "base.toml"
+    base.write_text((SOURCE_DIR / "scenarios" / "thesis" / "asmc_qa_4_5.toml").read_text())
+    text = SWEEP.replace(f'base = "{SOURCE_DIR / "scenarios" / "thesis" / "asmc_qa_4_5.toml"}"', f'base = "{base}"')
+    text = text.replace("[set.simulation]\nduration = 2.0\n", "[set.simulation]\n")
+    base.write_text(base.read_text().replace("duration = 63.0", "duration = 2.0"))
+    first = cranelab.sweep(text, client=client, batch_size=4)
+    base.write_text(base.read_text().replace("duration = 2.0", "duration = 1.5"))
+    second = cranelab.sweep(text, client=client, batch_size=4)
+    ok = first.runs["status"] == "finished"
+    assert set(first.runs["final_time"][ok]) == {2.0}
+    assert set(second.runs["final_time"][ok]) == {1.5}
+    assert first.plan.fingerprint != second.plan.fingerprint

@@ -322,6 +322,59 @@ TEST(SweepRun, PartialRowsOfAnotherPlanAreRefused) {
   fs::remove_all(d);
 }
 
+TEST(SweepRun, AFreshStartRemovesACompleteSweepOfAnotherPlan) {
+  const fs::path d = fresh_dir("fresh");
+  ASSERT_TRUE(run_sweep(plan_of(small_sweep(3)), {.threads = 1, .output = d}).complete);
+  const SweepPlan other = plan_of(small_sweep(4));
+  {
+    SweepWriter w(other, d, /*resume=*/false);
+    w.append(run_sweep_items(other, 0, 3));
+  }
+  EXPECT_FALSE(fs::exists(d / "runs.csv"));
+  const SweepOutcome o = run_sweep(other, {.threads = 1, .output = d});
+  EXPECT_EQ(o.resumed, 3);
+  EXPECT_TRUE(o.complete);
+  fs::remove_all(d);
+}
+
+TEST(SweepRun, ACompleteSweepWhoseFingerprintFileWasLostIsRecognised) {
+  // A stop between the rename of runs.csv and the write of plan.fingerprint: the partial stamp
+  // still names the plan.
+  const SweepPlan plan = plan_of(small_sweep(3));
+  const fs::path d = fresh_dir("stamp");
+  ASSERT_TRUE(run_sweep(plan, {.threads = 1, .output = d}).complete);
+  fs::rename(d / "plan.fingerprint", d / "runs.csv.partial.plan");
+  const SweepOutcome o = run_sweep(plan, {.threads = 1, .output = d});
+  EXPECT_EQ(o.resumed, plan.runs());
+  EXPECT_TRUE(fs::exists(d / "plan.fingerprint"));
+  fs::remove_all(d);
+}
+
+TEST(SweepRun, APartialFileWithATornHeaderStartsOver) {
+  const SweepPlan plan = plan_of(small_sweep(3));
+  const fs::path d = fresh_dir("torn");
+  fs::create_directories(d);
+  { std::ofstream(d / "runs.csv.partial.plan") << plan.fingerprint << "\n"; }
+  { std::ofstream(d / "runs.csv.partial") << "run,sample,contr"; }
+  const SweepOutcome o = run_sweep(plan, {.threads = 1, .output = d});
+  EXPECT_EQ(o.resumed, 0);
+  EXPECT_TRUE(o.complete);
+  EXPECT_EQ(read(d / "runs.csv").substr(0, 21), "run,sample,controller");
+  fs::remove_all(d);
+}
+
+TEST(SweepRun, AnExceptionFromTheProgressCallbackStopsTheSweep) {
+  const SweepPlan plan = plan_of(small_sweep(100));
+  SweepOptions o{.threads = 2};
+  o.progress = [](int, int, int) { throw std::runtime_error("stop here"); };
+  try {
+    (void)run_sweep(plan, o);
+    FAIL() << "the callback's exception was swallowed";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "stop here");
+  }
+}
+
 TEST(SweepCsv, ARowParsesBackToTheSameRecord) {
   const SweepPlan plan = plan_of(small_sweep(2));
   SweepRecord r = run_sweep_item(plan, 3);
@@ -415,6 +468,55 @@ TEST(SweepSummary, BootstrapIntervalCoversTheTrueMeanAtAboutItsLevel) {
   EXPECT_LE(covered, 195);
 }
 
+TEST(SweepSummary, StatusCountsKeepControllerNamesWithSlashes) {
+  std::string text = small_sweep(2);
+  text.replace(text.find("name = \"qa\""), 11, "name = \"asmc/qa\"");
+  const SweepPlan plan = plan_of(text);
+  std::vector<SweepRecord> records;
+  for (int k = 0; k < plan.runs(); ++k) {
+    SweepRecord r;
+    r.run = k;
+    r.sample = k / 2;
+    r.controller = k % 2;
+    r.metrics.assign(plan.metrics.size(), 1.0);
+    records.push_back(r);
+  }
+  const fs::path d = fresh_dir("slash");
+  fs::create_directories(d);
+  write_sweep_summary(plan, records, d);
+  const std::string json = read(d / "summary.json");
+  EXPECT_NE(json.find("\"asmc/qa\" : {\n            \"finished\" : 2"), std::string::npos) << json.substr(0, 2000);
+  fs::remove_all(d);
+}
+
+TEST(SweepDesign, TheValidationTrialDoesNotDependOnTheSeed) {
+  // A range that reaches invalid values: whatever the seed, the plan parses and the rejected
+  // samples are results (the trial uses the middle of each range).
+  for (int seed = 1; seed <= 6; ++seed) {
+    std::string text = small_sweep(10);
+    text.replace(text.find("range = [300.0, 700.0]"), 22, "range = [-500.0, 750.0]");
+    text.replace(text.find("seed = 7"), 8, fmt::format("seed = {}", seed));
+    EXPECT_NO_THROW((void)plan_of(text)) << "seed " << seed;
+  }
+}
+
+TEST(SweepDesign, LogRangeGridEndsAreExact) {
+  const SweepPlan plan = plan_of(R"(base = "asmc_qa_4_5.toml"
+[set.simulation]
+duration = 1.0
+[design]
+kind = "grid"
+[[factor]]
+key = "plant.payload_mass"
+log_range = [100.0, 10000.0]
+grid_levels = 3
+)");
+  ASSERT_EQ(plan.samples, 3);
+  EXPECT_EQ(plan.values[0][0], 100.0);
+  EXPECT_NEAR(plan.values[1][0], 1000.0, 1e-9);
+  EXPECT_EQ(plan.values[2][0], 10000.0);
+}
+
 TEST(SweepErrors, BadInputNamesTheKeyTheValueAndWhatIsAllowed) {
   auto message = [](const std::string& text) {
     try {
@@ -450,6 +552,22 @@ TEST(SweepErrors, BadInputNamesTheKeyTheValueAndWhatIsAllowed) {
   } catch (const SweepError& e) {
     EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos) << e.what();
   }
+  const std::string twice = message(head + "[[factor]]\nkey = \"plant.payload_mass\"\nrange = [1.0, 2.0]\n"
+                                            "[[factor]]\nkey = \"plant.trolley_mass\"\nalso = [\"plant.payload_mass\"]\n"
+                                            "range = [1.0, 2.0]\n");
+  EXPECT_NE(twice.find("already set by factor"), std::string::npos) << twice;
+  EXPECT_NE(message(head + "[[factor]]\nkey = \"plant.payload_mass\"\nname = \"status\"\nrange = [1.0, 2.0]\n")
+                .find("reserved"),
+            std::string::npos);
+  EXPECT_NE(message(head + "[[factor]]\nkey = \"plant.payload_mass\"\nname = \"a,b\"\nrange = [1.0, 2.0]\n")
+                .find("without commas"),
+            std::string::npos);
+  EXPECT_NE(message(head + "[[factor]]\nkey = \"plant.trolley_mass\"\nalso = [\"controller.design.trolley_mass\"]\n"
+                           "scale = [1.0, 2.0]\n").find("scale with also is ambiguous"),
+            std::string::npos);
+  EXPECT_NE(message(head + "[[factor]]\nkey = \"initial.q_offset[99999999999]\"\nrange = [0.0, 1.0]\n")
+                .find("expected section.key or section.key[index]"),
+            std::string::npos);
   EXPECT_NE(message(head + "colour = 1\n").find("unknown key 'design.colour'"), std::string::npos);
   EXPECT_NE(message("base = \"../rigid_free_swing.toml\"\n[design]\nsamples = 3\n").find("open-loop scenario"),
             std::string::npos);
