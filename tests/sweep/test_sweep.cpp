@@ -59,6 +59,12 @@ law = "asmc_rho_a"
 
 SweepPlan plan_of(const std::string& text) { return parse_sweep(text, "test_sweep.toml", kThesis); }
 
+// A grid design over the given [[factor]] tables, on a 1 s run of the Section 4.5 scenario.
+std::string grid_sweep(std::string_view factors) {
+  return fmt::format("base = \"asmc_qa_4_5.toml\"\n[set.simulation]\nduration = 1.0\n[design]\nkind = \"grid\"\n{}",
+                     factors);
+}
+
 std::string read(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream s;
@@ -107,19 +113,14 @@ TEST(SweepDesign, SeedChangesTheSampleAndTheSameSeedRepeatsIt) {
 }
 
 TEST(SweepDesign, GridIsTheFullFactorialWithEndpoints) {
-  const SweepPlan plan = plan_of(R"(base = "asmc_qa_4_5.toml"
-[set.simulation]
-duration = 1.0
-[design]
-kind = "grid"
-[[factor]]
+  const SweepPlan plan = plan_of(grid_sweep(R"([[factor]]
 key = "plant.payload_mass"
 range = [300.0, 700.0]
 grid_levels = 3
 [[factor]]
 key = "controller.alpha"
 levels = [2.0, 4.0]
-)");
+)"));
   ASSERT_EQ(plan.samples, 6);
   std::set<std::pair<double, double>> points;
   for (const auto& row : plan.values) points.insert({row[0], row[1]});
@@ -501,16 +502,11 @@ TEST(SweepDesign, TheValidationTrialDoesNotDependOnTheSeed) {
 }
 
 TEST(SweepDesign, LogRangeGridEndsAreExact) {
-  const SweepPlan plan = plan_of(R"(base = "asmc_qa_4_5.toml"
-[set.simulation]
-duration = 1.0
-[design]
-kind = "grid"
-[[factor]]
+  const SweepPlan plan = plan_of(grid_sweep(R"([[factor]]
 key = "plant.payload_mass"
 log_range = [100.0, 10000.0]
 grid_levels = 3
-)");
+)"));
   ASSERT_EQ(plan.samples, 3);
   EXPECT_EQ(plan.values[0][0], 100.0);
   EXPECT_NEAR(plan.values[1][0], 1000.0, 1e-9);
