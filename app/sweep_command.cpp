@@ -1,5 +1,6 @@
 // `cranelab sweep SWEEP.toml`: runs the sweep on every core with a progress bar, resumes an
 // interrupted one, writes the results and renders the plots with scripts/plot_sweep.py.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -32,6 +33,11 @@ class Progress {
   explicit Progress(bool quiet) : quiet_(quiet), tty_(::isatty(STDERR_FILENO) != 0),
                                   t0_(std::chrono::steady_clock::now()) {}
   void operator()(int done, int total, int failures) {
+    if (!started_) {  // the first call gives the rows resumed from an earlier call
+      started_ = true;
+      first_ = done;
+      last_tenth_ = done * 10 / std::max(total, 1);
+    }
     if (quiet_) return;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
     const int made = done - first_;
@@ -48,15 +54,12 @@ class Progress {
       fmt::print(stderr, "sweep: {}/{} runs, {} not finished, {:.1f} s\n", done, total, failures, elapsed);
     }
   }
-  void start_at(int first) {
-    first_ = first;
-    last_tenth_ = first * 10;
-  }
 
  private:
   bool quiet_, tty_;
   std::chrono::steady_clock::time_point t0_;
   int first_ = 0, last_tenth_ = 0;
+  bool started_ = false;
 };
 
 std::string render_plots(const SweepArgs& args, const fs::path& dir) {
@@ -94,7 +97,6 @@ int run_sweep_command(const SweepArgs& args) {
   options.progress = [&progress](int done, int total, int failures) { progress(done, total, failures); };
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);
-  progress.start_at(0);
   const SweepOutcome outcome = run_sweep(plan, options);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);

@@ -125,7 +125,8 @@ struct SweepOptions {
   int threads = 0;                 // <= 0: every core
   std::filesystem::path output;    // results directory; empty = do not write
   bool resume = true;              // continue from DIR/runs.csv.partial if it matches the plan
-  // Called from the writing thread after each committed batch of rows: (done, total, failures).
+  // Called from the writing thread once at the start (done = the resumed rows) and after each
+  // committed batch of rows: (done, total, failures).
   std::function<void(int, int, int)> progress;
   // Called from the writing thread at least every 200 ms (e.g. to check for a Python signal). An
   // exception from progress or poll stops the sweep: the runs in flight are committed, then it is

@@ -96,11 +96,19 @@ SweepRecord run_sweep_item(const SweepPlan& plan, int run) {
     for (std::size_t m = 0; m < plan.metrics.size(); ++m)
       for (const auto& [name, value] : result.metrics)
         if (name == plan.metrics[m]) r.metrics[m] = value;
-  } catch (const std::exception& e) {
+  } catch (const SweepError& e) {
     // A sampled crane the scenario rules reject (e.g. a negative mass from a wide range) is a
     // result of the sweep too: recorded, never dropped.
     r.invalid = true;
     r.reason = e.what();
+  } catch (const ScenarioError& e) {
+    r.invalid = true;
+    r.reason = e.what();
+  } catch (const std::exception& e) {
+    // Anything else (a controller or integrator refusing the sampled crane) is recorded as well,
+    // and says that it was not the scenario rules.
+    r.invalid = true;
+    r.reason = std::string("error while running: ") + e.what();
   }
   return r;
 }
@@ -334,6 +342,15 @@ SweepOutcome run_sweep(const SweepPlan& plan, const SweepOptions& options) {
   if (writer)
     for (const SweepRecord& r : writer->records()) failures += (r.invalid || r.status != SimulationStatus::kFinished);
   std::exception_ptr write_error, callback_error;
+  if (options.progress) {  // where this call starts (resumed rows), before any run is committed
+    try {
+      options.progress(commit, total, failures);
+    } catch (...) {
+      callback_error = std::current_exception();
+      std::lock_guard lock(mutex);
+      next = total;
+    }
+  }
   while (true) {
     std::vector<SweepRecord> batch;
     bool finished_claims;
