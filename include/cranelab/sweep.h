@@ -92,8 +92,8 @@ struct SweepPlan {
 };
 
 // Parses and validates a sweep file; the design values are drawn here. Errors name the file, the
-// key, the value and what is allowed (SweepError). A trial run of the nominal crane with each
-// controller is not made here; see check_sweep.
+// key, the value and what is allowed (SweepError). Every controller's scenario is built once with
+// each factor at the middle of its range, so a misspelt key fails here; nothing is simulated.
 SweepPlan load_sweep(const std::filesystem::path& path);
 SweepPlan parse_sweep(std::string_view toml_text, std::string_view source_name,
                       const std::filesystem::path& base_dir);

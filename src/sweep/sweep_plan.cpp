@@ -535,8 +535,7 @@ SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name
     plan.controllers.push_back(std::move(c));
   }
 
-  // Each controller's trial: the scenario of sample 0 must be valid (catches unknown keys and
-  // misspelt factors before thousands of runs), and the sliding-mode deltas, computed on the
+  // Each controller's nominal scenario must be valid, and the sliding-mode deltas, computed on the
   // nominal design, are written into the controller table once instead of once per run.
   bool design_varies = false;
   for (const SweepFactor& f : plan.factors)
