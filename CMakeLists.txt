@@ -30,6 +30,7 @@ add_library(cranelab
   src/input_signal.cpp
   src/simulator.cpp
   src/scenario.cpp
+  src/toml_render.cpp
   src/scenario_run.cpp
   src/output_writer.cpp
   src/trajectory.cpp

@@ -14,19 +14,13 @@
 #include "cranelab/sweep.h"
 #include "cranelab/version.h"
 #include "sweep_internal.h"
+#include "../toml_render.h"
 
 namespace cranelab {
 
 namespace {
 
-std::string render(const toml::node& n) {
-  std::ostringstream os;
-  n.visit([&os](const auto& v) {
-    if constexpr (toml::is_table<decltype(v)>) os << "{...}";
-    else os << v;
-  });
-  return os.str();
-}
+using detail::render;
 
 class SweepReader {
  public:
