@@ -24,6 +24,7 @@ add_library(cranelab
   src/rigid_reduction.cpp
   src/integrators/rk4.cpp
   src/integrators/dopri5.cpp
+  src/integrators/rodas4.cpp
   src/integrators/cvode_integrator.cpp
   src/integrators/arkode_integrator.cpp
   src/integrators/integrator_factory.cpp

@@ -97,6 +97,14 @@ class CraneOde final : public OdeSystem {
            (source_.kind() == InputSource::Kind::kContinuous ? source_.controller_states() + 3 : 0);
   }
 
+  // W_in, W_diss and the closed-loop integrals: no derivative reads them.
+  bool is_quadrature(int i) const override {
+    const int d = model_.dof();
+    if (i == 2 * d || i == 2 * d + 1) return true;
+    if (source_.kind() != InputSource::Kind::kContinuous) return false;
+    return i >= 2 * d + 2 + source_.controller_states();
+  }
+
   void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
                    Eigen::Ref<VectorXd> xdot) override {
     const int d = model_.dof();

@@ -69,6 +69,12 @@ using Eigen::VectorXd;
 constexpr double kEnergyRelTol = 1e-10;
 constexpr double kTightRtol = 1e-12;
 constexpr double kTightAtol = 1e-14;
+// RODAS4 is of order 4 with a 3rd-order error estimate: at rtol 1e-12 its steps would number in
+// the millions. It runs at rtol 1e-10, where its energy error is measured at <= 2.6e-13 (N = 0, 2;
+// N = 4 holds 5e-12 but takes 1e7 steps: the undamped 4th axial mode, excited by the displaced
+// start, must be resolved, an implicit method gains nothing on it, so it is not in CTest).
+constexpr double kRodas4Rtol = 1e-10;
+constexpr double kRodas4Atol = 1e-12;
 // RK4 step for the conservation runs: omega_max h = 267 x 1e-4 = 0.027, energy error per period
 // ~(omega h)^6 / 72 ~ 5e-12 of the mode's energy, which is a small part of the scale.
 constexpr double kRk4ConservationStep = 1e-4;
@@ -302,8 +308,10 @@ TEST_P(Conservation, EnergyMinusInputWorkIsConstant) {
   OpenLoopInput input;
   input.tau.terms.push_back(constant(s.holding_torque));
   constexpr double kDuration = 36.0;
+  const bool rodas = kind == IntegratorKind::kRodas4;
   const SimulationOptions opt =
-      sim_options(kind, kDuration, kTightRtol, kTightAtol, kRk4ConservationStep);
+      sim_options(kind, kDuration, rodas ? kRodas4Rtol : kTightRtol,
+                  rodas ? kRodas4Atol : kTightAtol, kRk4ConservationStep);
   const SimulationResult r = Simulator(model, input, opt).run(s.q, s.qdot);
   ASSERT_EQ(r.status, SimulationStatus::kFinished) << r.reason;
   const TimeSeries& ts = r.series;
@@ -335,6 +343,13 @@ INSTANTIATE_TEST_SUITE_P(ModesAndIntegrators, Conservation,
                                             ::testing::Values(IntegratorKind::kDopri5,
                                                               IntegratorKind::kCvodeBdf,
                                                               IntegratorKind::kRk4)),
+                         [](const auto& info) {
+                           return "N" + std::to_string(std::get<0>(info.param)) + "_" +
+                                  name_of(std::get<1>(info.param));
+                         });
+INSTANTIATE_TEST_SUITE_P(ModesRodas4, Conservation,
+                         ::testing::Combine(::testing::Values(0, 2),
+                                            ::testing::Values(IntegratorKind::kRodas4)),
                          [](const auto& info) {
                            return "N" + std::to_string(std::get<0>(info.param)) + "_" +
                                   name_of(std::get<1>(info.param));
@@ -374,8 +389,11 @@ TEST(PowerBalance, EnergyChangeIsInputWorkMinusDissipation) {
   const CraneModel model(damped_params(2, rng));
   const Start s = displaced_start(model);
   const OpenLoopInput input = sine_inputs(s.holding_torque);
-  for (IntegratorKind kind : {IntegratorKind::kDopri5, IntegratorKind::kCvodeBdf}) {
-    const SimulationOptions opt = sim_options(kind, 10.0, kTightRtol, kTightAtol, 1e-4);
+  for (IntegratorKind kind :
+       {IntegratorKind::kDopri5, IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4}) {
+    const bool rodas = kind == IntegratorKind::kRodas4;
+    const SimulationOptions opt = sim_options(kind, 10.0, rodas ? kRodas4Rtol : kTightRtol,
+                                              rodas ? kRodas4Atol : kTightAtol, 1e-4);
     const SimulationResult r = Simulator(model, input, opt).run(s.q, s.qdot);
     ASSERT_EQ(r.status, SimulationStatus::kFinished) << r.reason;
     const TimeSeries& ts = r.series;

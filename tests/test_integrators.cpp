@@ -151,11 +151,20 @@ constexpr double kDopri5GlobalErrorFactor = 20.0;
 // CVODE (observed <= 75, oscillator at rtol 1e-8: BDF's error test is looser and its steps more
 // numerous).
 constexpr double kCvodeGlobalErrorFactor = 1000.0;
+// RODAS4 (observed <= 2.1: it propagates the 4th-order solution, the estimate is 3rd order).
+constexpr double kRodas4GlobalErrorFactor = 20.0;
 // RK4 at h = 1e-3 on systems with rates <= 2 1/s is accurate to ~3e-12; allow 1e-9.
 constexpr double kRk4Error = 1e-9;
 
 double global_error_factor(IntegratorKind kind) {
-  return kind == IntegratorKind::kCvodeBdf ? kCvodeGlobalErrorFactor : kDopri5GlobalErrorFactor;
+  switch (kind) {
+    case IntegratorKind::kCvodeBdf:
+      return kCvodeGlobalErrorFactor;
+    case IntegratorKind::kRodas4:
+      return kRodas4GlobalErrorFactor;
+    default:
+      return kDopri5GlobalErrorFactor;
+  }
 }
 
 double allowed_error(IntegratorKind kind) {
@@ -426,6 +435,7 @@ TEST_P(IntegratorTest, ReportsItsProperties) {
   EXPECT_EQ(integrator->name(), to_string(GetParam()));
   EXPECT_EQ(integrator->controls_error(), GetParam() != IntegratorKind::kRk4);
   const int expected_order = GetParam() == IntegratorKind::kRk4      ? 4
+                             : GetParam() == IntegratorKind::kRodas4 ? 4
                              : GetParam() == IntegratorKind::kDopri5 ? 5
                                                                      : options().cvode_max_order;
   EXPECT_EQ(integrator->order(), expected_order);
@@ -495,7 +505,7 @@ TEST_P(IntegratorTest, StepInterpolateAndReinitializeDoNotAllocate) {
 
 INSTANTIATE_TEST_SUITE_P(AllKinds, IntegratorTest,
                          ::testing::Values(IntegratorKind::kRk4, IntegratorKind::kDopri5,
-                                           IntegratorKind::kCvodeBdf),
+                                           IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4),
                          [](const ::testing::TestParamInfo<IntegratorKind>& info) {
                            return label(info.param);
                          });
@@ -756,8 +766,8 @@ TEST(IntegratorComparison, EnergyDriftOnHarmonicOscillator) {
 // ---------------------------------------------------------------------------------------------
 
 TEST(IntegratorFactory, ParsesAndPrintsNames) {
-  for (IntegratorKind kind :
-       {IntegratorKind::kRk4, IntegratorKind::kDopri5, IntegratorKind::kCvodeBdf}) {
+  for (IntegratorKind kind : {IntegratorKind::kRk4, IntegratorKind::kDopri5,
+                              IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4}) {
     EXPECT_EQ(parse_integrator_kind(to_string(kind)), kind);
   }
   try {
@@ -791,8 +801,8 @@ TEST(IntegratorFactory, RejectsBadOptionsNamingThem) {
   for (const BadCase& c : cases) {
     IntegratorOptions options;
     c.spoil(options);
-    for (IntegratorKind kind :
-         {IntegratorKind::kRk4, IntegratorKind::kDopri5, IntegratorKind::kCvodeBdf}) {
+    for (IntegratorKind kind : {IntegratorKind::kRk4, IntegratorKind::kDopri5,
+                                IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4}) {
       try {
         make_integrator(kind, options);
         ADD_FAILURE() << c.option << " accepted by " << to_string(kind);

@@ -18,6 +18,10 @@ class OdeSystem {
   // Non-const because systems keep a preallocated workspace.
   virtual void derivatives(double t, const Eigen::Ref<const Eigen::VectorXd>& x,
                            Eigen::Ref<Eigen::VectorXd> xdot) = 0;
+
+  // True if no entry of f depends on x_i: x_i is a quadrature, the integral of a rate (work done,
+  // a cost). Integrators that build a Jacobian skip its column. Called at initialisation only.
+  virtual bool is_quadrature(int /*i*/) const { return false; }
 };
 
 }  // namespace cranelab

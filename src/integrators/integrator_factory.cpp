@@ -11,6 +11,7 @@
 #include "dopri5.h"
 #include "integrator_checks.h"
 #include "rk4.h"
+#include "rodas4.h"
 
 namespace cranelab {
 
@@ -30,6 +31,7 @@ constexpr KindName kKindNames[] = {
     {IntegratorKind::kDopri5, "dopri5"},
     {IntegratorKind::kCvodeBdf, "cvode"},
     {IntegratorKind::kArkodeDirk, "arkode_dirk"},
+    {IntegratorKind::kRodas4, "rodas4"},
 };
 
 std::string allowed_names() {
@@ -115,6 +117,8 @@ std::unique_ptr<Integrator> make_integrator(IntegratorKind kind, const Integrato
       return std::make_unique<CvodeIntegrator>(options);
     case IntegratorKind::kArkodeDirk:
       return make_arkode_dirk_integrator(options);
+    case IntegratorKind::kRodas4:
+      return std::make_unique<Rodas4Integrator>(options);
   }
   throw std::invalid_argument("make_integrator: unknown IntegratorKind " +
                               std::to_string(static_cast<int>(kind)));

@@ -1,0 +1,258 @@
+#include "rodas4.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <limits>
+
+#include "integrator_checks.h"
+#include "rodas4_tableau.h"
+
+namespace cranelab {
+namespace {
+
+using rodas4_tableau::kA;
+using rodas4_tableau::kAlpha;
+using rodas4_tableau::kC;
+using rodas4_tableau::kGamma;
+using rodas4_tableau::kGammaSum;
+
+constexpr double kSafety = 0.9;
+constexpr double kFactorMin = 1.0 / 6.0;  // h_new <= 6 h
+constexpr double kFactorMax = 5.0;        // h_new >= 0.2 h
+constexpr double kMinErrorAccepted = 1e-2;
+constexpr double kNonFiniteShrink = 0.25;
+constexpr double kLandingStretch = 1.01;
+constexpr double kMaxStepSlack = 1e-9;
+
+double increment(double v) {
+  return std::sqrt(std::numeric_limits<double>::epsilon() * std::max(1e-5, std::abs(v)));
+}
+
+}  // namespace
+
+Rodas4Integrator::Rodas4Integrator(const IntegratorOptions& options) : options_(options) {}
+
+void Rodas4Integrator::initialize(OdeSystem& system, double t0, const Eigen::VectorXd& x0) {
+  integrator_checks::require_dimension(name(), system, x0);
+  system_ = &system;
+  const int n = static_cast<int>(x0.size());
+  feedback_.clear();
+  quadrature_.clear();
+  for (int i = 0; i < n; ++i) (system.is_quadrature(i) ? quadrature_ : feedback_).push_back(i);
+  const int nf = static_cast<int>(feedback_.size());
+  for (Eigen::VectorXd* v : {&x_, &f0_, &x_new_, &f1_, &stage_, &rhs_, &ft_, &scratch_, &dense_x0_,
+                             &dense_f0_, &dense_x1_, &dense_f1_}) {
+    v->setZero(n);
+  }
+  for (Eigen::VectorXd& k : k_) k.setZero(n);
+  jacobian_.setZero(n, nf);
+  g_block_.setZero(nf, nf);
+  block_rhs_.setZero(nf);
+  block_k_.setZero(nf);
+  lu_ = Eigen::PartialPivLU<Eigen::MatrixXd>(nf);
+  stats_ = {};
+  steps_since_initialize_ = 0;
+  h_ = 0.0;
+  restart(t0, x0);
+}
+
+void Rodas4Integrator::reinitialize(double t, const Eigen::VectorXd& x) {
+  integrator_checks::require_initialized(name(), system_ != nullptr);
+  integrator_checks::require_dimension(name(), *system_, x);
+  restart(t, x);  // keeps h_ as the hint, as dopri5
+}
+
+void Rodas4Integrator::restart(double t, const Eigen::VectorXd& x) {
+  t_ = t;
+  t_previous_ = t;
+  x_ = x;
+  system_->derivatives(t_, x_, f0_);
+  ++stats_.rhs_evaluations;
+  start_finite_ = x_.allFinite() && f0_.allFinite();
+  has_step_ = false;
+  jacobian_current_ = false;
+  h_accepted_ = 0.0;
+  rejected_ = false;
+}
+
+double Rodas4Integrator::initial_step(double t_stop) {
+  // As dopri5's (Hairer's hinit), for order 4.
+  const double n = static_cast<double>(x_.size());
+  double h_max = t_stop - t_;
+  if (options_.max_step > 0.0) h_max = std::min(h_max, options_.max_step);
+  auto scaled_rms = [&](const Eigen::VectorXd& v) {
+    return std::sqrt(
+        (v.array() / (options_.atol + options_.rtol * x_.array().abs())).square().sum() / n);
+  };
+  const double d0 = scaled_rms(x_);
+  const double d1 = scaled_rms(f0_);
+  double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+  h0 = std::min(h0, h_max);
+  stage_ = x_ + h0 * f0_;
+  system_->derivatives(t_ + h0, stage_, scratch_);
+  ++stats_.rhs_evaluations;
+  scratch_ -= f0_;
+  const double d2 = scaled_rms(scratch_) / h0;
+  const double d12 = std::max(d1, d2);
+  const double h1 = d12 <= 1e-15 ? std::max(1e-6, h0 * 1e-3) : std::pow(0.01 / d12, 0.25);
+  const double h = std::min({100.0 * h0, h1, h_max});
+  return (std::isfinite(h) && h > 0.0) ? h : h0;
+}
+
+void Rodas4Integrator::build_jacobian() {
+  for (int c = 0; c < static_cast<int>(feedback_.size()); ++c) {
+    const int j = feedback_[c];
+    const double saved = x_(j);
+    const double delta = increment(saved);
+    x_(j) = saved + delta;
+    system_->derivatives(t_, x_, scratch_);
+    x_(j) = saved;
+    jacobian_.col(c) = (scratch_ - f0_) / delta;
+  }
+  const double dt = increment(t_);
+  system_->derivatives(t_ + dt, x_, scratch_);
+  ft_ = (scratch_ - f0_) / dt;
+  stats_.rhs_evaluations += static_cast<long>(feedback_.size()) + 1;
+  ++stats_.jacobian_evaluations;
+  jacobian_current_ = true;
+}
+
+void Rodas4Integrator::solve(Eigen::VectorXd& r, Eigen::VectorXd& k) {
+  const int nf = static_cast<int>(feedback_.size());
+  for (int a = 0; a < nf; ++a) block_rhs_(a) = r(feedback_[a]);
+  block_k_.noalias() = lu_.solve(block_rhs_);
+  for (int a = 0; a < nf; ++a) k(feedback_[a]) = block_k_(a);
+  // Quadrature rows: (1 / (h gamma)) k_q - J_qF k_F = r_q.
+  for (const int q : quadrature_) {
+    k(q) = (r(q) + jacobian_.row(q).dot(block_k_)) / gamma_h_inverse_;
+  }
+}
+
+double Rodas4Integrator::attempt(double h, double t_new) {
+  const int nf = static_cast<int>(feedback_.size());
+  gamma_h_inverse_ = 1.0 / (h * kGamma);
+  for (int b = 0; b < nf; ++b) {
+    for (int a = 0; a < nf; ++a) g_block_(a, b) = -jacobian_(feedback_[a], b);
+    g_block_(b, b) += gamma_h_inverse_;
+  }
+  lu_.compute(g_block_);
+  // A (numerically) singular G shows as a non-finite or huge solution below; PartialPivLU does
+  // not report singularity itself.
+  for (int i = 0; i < kStages; ++i) {
+    const Eigen::VectorXd* f = &f0_;
+    if (i > 0) {
+      stage_ = x_;
+      for (int j = 0; j < i; ++j) stage_ += kA[i][j] * k_[j];
+      const double ti = i >= 4 ? t_new : t_ + kAlpha[i] * h;
+      system_->derivatives(ti, stage_, scratch_);
+      ++stats_.rhs_evaluations;
+      f = &scratch_;
+    }
+    rhs_ = *f + (kGammaSum[i] * h) * ft_;
+    for (int j = 0; j < i; ++j) rhs_ += (kC[i][j] / h) * k_[j];
+    solve(rhs_, k_[i]);
+  }
+  x_new_ = stage_ + k_[kStages - 1];  // X_6 + K_6
+  // Any NaN/Inf in a stage reaches K_6 and x_new_, hence the norm.
+  const double sum =
+      (k_[kStages - 1].array() /
+       (options_.atol + options_.rtol * x_.array().abs().max(x_new_.array().abs())))
+          .square()
+          .sum();
+  const double error = std::sqrt(sum / static_cast<double>(x_.size()));
+  return x_new_.allFinite() ? error : std::numeric_limits<double>::quiet_NaN();
+}
+
+StepStatus Rodas4Integrator::step(double t_stop) {
+  integrator_checks::require_initialized(name(), system_ != nullptr);
+  integrator_checks::require_forward(name(), t_stop, t_);
+  if (t_stop == t_) return StepStatus::kOk;
+  if (steps_since_initialize_ >= options_.max_steps) return StepStatus::kTooManySteps;
+  if (!start_finite_) return StepStatus::kNonFinite;
+
+  if (h_ == 0.0) h_ = options_.initial_step > 0.0 ? options_.initial_step : initial_step(t_stop);
+  const double h_floor = options_.min_step * (std::abs(t_) + 1.0);
+  h_ = std::max(h_, h_floor);
+  if (!jacobian_current_) build_jacobian();
+  for (;;) {
+    if (options_.max_step > 0.0) h_ = std::min(h_, options_.max_step);
+    double reach = kLandingStretch * h_;
+    if (options_.max_step > 0.0) reach = std::min(reach, (1.0 + kMaxStepSlack) * options_.max_step);
+    const bool landing = t_ + reach >= t_stop;
+    const double t_new = landing ? t_stop : t_ + h_;
+    const double h = t_new - t_;
+
+    const double error = attempt(h, t_new);
+    if (!std::isfinite(error)) {
+      ++stats_.rejected_steps;
+      rejected_ = true;
+      h_ = kNonFiniteShrink * h;
+      if (h_ < h_floor) return StepStatus::kNonFinite;
+      continue;
+    }
+    double factor = std::clamp(std::pow(error, 0.25) / kSafety, kFactorMin, kFactorMax);
+    if (error > 1.0) {
+      ++stats_.rejected_steps;
+      h_ = h / factor;
+      if (steps_since_initialize_ == 0) h_ = std::min(h_, 0.1 * h);  // rodas.f: before the first
+      rejected_ = true;
+      if (h_ < h_floor) return StepStatus::kStepSizeCollapse;
+      continue;
+    }
+
+    // Accepted. Gustafsson's predictive controller (rodas.f, PRED).
+    if (h_accepted_ > 0.0) {
+      double gustafsson = (h_accepted_ / h) *
+                          std::pow(error * error / error_accepted_, 0.25) / kSafety;
+      gustafsson = std::clamp(gustafsson, kFactorMin, kFactorMax);
+      factor = std::max(factor, gustafsson);
+    }
+    h_accepted_ = h;
+    error_accepted_ = std::max(kMinErrorAccepted, error);
+    double h_next = h / factor;
+    if (rejected_) h_next = std::min(h_next, h);
+    rejected_ = false;
+    if (landing) h_next = std::max(h_next, h_);
+
+    system_->derivatives(t_new, x_new_, f1_);
+    ++stats_.rhs_evaluations;
+    dense_x0_ = x_;
+    dense_f0_ = f0_;
+    x_.swap(x_new_);
+    f0_.swap(f1_);
+    dense_x1_ = x_;
+    dense_f1_ = f0_;
+    t_previous_ = t_;
+    t_ = t_new;
+    h_ = h_next;
+    has_step_ = true;
+    jacobian_current_ = false;
+    ++stats_.steps;
+    ++steps_since_initialize_;
+    // The end slope may be non-finite although x_ is (a model leaving its domain exactly at the
+    // end): the next step reports it.
+    start_finite_ = f0_.allFinite();
+    return StepStatus::kOk;
+  }
+}
+
+void Rodas4Integrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
+  assert(x.size() == x_.size());
+  if (!integrator_checks::within_step(t, t_previous_, t_)) {
+    x.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
+  if (!has_step_) {
+    x = x_;
+    return;
+  }
+  const double h = t_ - t_previous_;
+  const double s = (t - t_previous_) / h;
+  // Cubic Hermite: h00 = (1 + 2s)(1 - s)^2, h10 = s (1 - s)^2, h01 = s^2 (3 - 2s), h11 = s^2 (s - 1).
+  const double r = 1.0 - s;
+  x = ((1.0 + 2.0 * s) * r * r) * dense_x0_ + (h * s * r * r) * dense_f0_ +
+      (s * s * (3.0 - 2.0 * s)) * dense_x1_ + (h * s * s * (s - 1.0)) * dense_f1_;
+}
+
+}  // namespace cranelab
