@@ -2,9 +2,13 @@
 """Whole-run harness for the thesis scenarios (docs/performance.md): each scenarios/thesis/*.toml is
 run R times through the CLI; the table gives the median of summary.json's wall_time_s (the
 simulation alone, without loading and writing), the real-time factor (simulated s / wall s), steps
-and RHS evaluations, and the accuracy: the largest payload position difference, over the rows,
-against the same scenario rerun with its tolerances tightened 1000x, or for fixed-step rk4 its step
-divided by 8 (same integrator; for sampled runs, whose inputs are held, the hold is unchanged).
+and RHS evaluations, and the accuracy against the same scenario rerun with its tolerances tightened
+1000x, or for fixed-step rk4 its step divided by 8 (same integrator; for sampled runs, whose
+inputs are held, the hold is unchanged): the largest payload position difference over the rows,
+and the "figure error", the largest difference of any quantity the thesis figures plot (payload
+position and velocity, their tracking errors, f, tau, theta) relative to that quantity's range over
+the run. The scenarios' tolerances are chosen so that it stays below 2e-3, a pixel of a 500-pixel
+panel.
 
     /usr/bin/python3 bench/thesis_runs.py build/cranelab [--repeats 5] [--only STEM ...]
 """
@@ -35,6 +39,55 @@ def payload(out):
         return [(float(row[ix]), float(row[iy])) for row in r]
 
 
+# What the thesis figures plot, as functions of the time series' columns (names without units).
+FIGURE_QUANTITIES = {
+    "payload_x": lambda c: c["payload_x"], "payload_y": lambda c: c["payload_y"],
+    "payload_vx": lambda c: c["payload_vx"], "payload_vy": lambda c: c["payload_vy"],
+    "f": lambda c: c["f"], "tau": lambda c: c["tau"], "theta": lambda c: c["theta"],
+    "error_x": lambda c: c["payload_x"] - c["rho_d_x"], "error_y": lambda c: c["payload_y"] - c["rho_d_y"],
+    "error_vx": lambda c: c["payload_vx"] - c["rhodot_d_x"],
+    "error_vy": lambda c: c["payload_vy"] - c["rhodot_d_y"],
+}
+
+
+def columns(out):
+    with open(out / "timeseries.csv") as fh:
+        r = csv.reader(fh)
+        head = [h.split(" [")[0] for h in next(r)]
+        rows = [[float(v) for v in row] for row in r]
+    return {name: [row[i] for row in rows] for i, name in enumerate(head)}
+
+
+def figure_error(run_out, ref_out):
+    """max over the plotted quantities of max |run - reference| / (range of the reference)."""
+    a, b = columns(run_out), columns(ref_out)
+    worst, which = 0.0, "-"
+    for name, fn in FIGURE_QUANTITIES.items():
+        try:
+            x, y = fn(_Vec(a)), fn(_Vec(b))
+        except KeyError:
+            continue
+        n = min(len(x), len(y))
+        span = max(y[:n]) - min(y[:n])
+        if n == 0 or span <= 0.0:
+            continue
+        e = max(abs(x[i] - y[i]) for i in range(n)) / span
+        if e > worst:
+            worst, which = e, name
+    return worst, which
+
+
+class _Vec(dict):
+    """Columns with elementwise subtraction, for FIGURE_QUANTITIES."""
+    def __getitem__(self, key):
+        return _Col(dict.__getitem__(self, key))
+
+
+class _Col(list):
+    def __sub__(self, other):
+        return _Col(u - v for u, v in zip(self, other))
+
+
 def tightened(text):
     def scale(m):
         return f"{m.group(1)} = {float(m.group(2)) * 1e-3:g}"
@@ -56,8 +109,8 @@ def main():
     if a.only:
         files = [f for f in files if f.stem in a.only]
     tmp = Path(tempfile.mkdtemp(prefix="thesis_runs_"))
-    print("| scenario | integrator | mode | duration [s] | wall [ms] (median of %d) | x real time | steps | RHS evaluations | max payload error vs 1000x tighter (rk4: h/8) [m] | status |" % a.repeats)
-    print("|---|---|---|---:|---:|---:|---:|---:|---:|---|")
+    print("| scenario | integrator | rtol | mode | duration [s] | wall [ms] (median of %d) | x real time | steps | RHS evaluations | max payload error vs 1000x tighter (rk4: h/8) [m] | figure error (quantity) | status |" % a.repeats)
+    print("|---|---|---:|---|---:|---:|---:|---:|---:|---:|---|---|")
     for f in files:
         walls = []
         for k in range(a.repeats):
@@ -69,10 +122,13 @@ def main():
         p, q = payload(tmp / f"{f.stem}_0"), payload(tmp / f"{f.stem}_tight")
         n = min(len(p), len(q))
         err = max(max(abs(p[i][0] - q[i][0]), abs(p[i][1] - q[i][1])) for i in range(n))
+        fig, which = figure_error(tmp / f"{f.stem}_0", tmp / f"{f.stem}_tight")
         wall = statistics.median(walls)
         mode = s.get("controller", {}).get("mode", "-")
-        print(f"| {f.stem} | {s['integrator']} | {mode} | {s['final_time']:g} | {wall * 1e3:.1f} | "
+        rtol = f"{s['rtol']:g}" if s["integrator"] != "rk4" else "-"
+        print(f"| {f.stem} | {s['integrator']} | {rtol} | {mode} | {s['final_time']:g} | {wall * 1e3:.1f} | "
               f"{s['final_time'] / wall:.0f} | {s['steps']} | {s['rhs_evaluations']} | {err:.1e} | "
+              f"{fig:.1e} ({which}) | "
               f"{s['status']}{'' if ref['status'] == s['status'] else ' (reference: ' + ref['status'] + ')'} |",
               flush=True)
 

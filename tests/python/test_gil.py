@@ -17,8 +17,10 @@ import time
 import cranelab
 from conftest import SOURCE_DIR
 
-# Flexible cable, stiff closed loop: ~0.07 s of computing per simulated second.
+# Flexible cable, stiff closed loop, run with CVODE at rtol 1e-8 (not the scenario's faster rodas4):
+# ~0.07 s of computing per simulated second, so that each call lasts ~0.3 s.
 FLEXIBLE = SOURCE_DIR / "scenarios" / "thesis" / "asmc_qa_flexible.toml"
+SLOW = {"duration": 5.0, "integrator": "cvode", "rtol": 1e-8, "atol": 1e-10}
 
 
 class Stamps:
@@ -47,7 +49,7 @@ class Stamps:
 
 
 def test_two_simulations_overlap_and_python_runs_meanwhile():
-    sc = cranelab.scenario(cranelab.load_scenario(FLEXIBLE), simulation={"duration": 5.0})
+    sc = cranelab.scenario(cranelab.load_scenario(FLEXIBLE), simulation=SLOW)
     barrier = threading.Barrier(2)
     spans = [None, None]
 
