@@ -363,6 +363,18 @@ void bench_scenario(const std::string& path, int repeats, double rk4_step, doubl
   cvode.integrator = IntegratorKind::kCvodeBdf;
   add("cvode", tol, cvode);
 
+  SimulationOptions rodas = base;
+  rodas.integrator = IntegratorKind::kRodas4;
+  add("rodas4", tol, rodas);
+  // RODAS4 is of order 4 with a 3rd-order estimate: at rtol 1e-8 it resolves what the loose
+  // tolerances of the closed-loop scenarios let it step over; the same run at rtol 1e-6 shows it.
+  if (rtol < 1e-6) {
+    SimulationOptions loose = rodas;
+    loose.integrator_options.rtol = 1e-6;
+    loose.integrator_options.atol = 1e-8;
+    add("rodas4", "rtol 1e-06, atol 1e-08", loose);
+  }
+
   for (const auto& [table, table_name] :
        {std::pair{cranelab::ArkodeDirkTable::kArk436L2SA, "ARK436L2SA"},
         std::pair{cranelab::ArkodeDirkTable::kArk548L2SA, "ARK548L2SA"}}) {
@@ -392,8 +404,9 @@ void bench_scenario(const std::string& path, int repeats, double rk4_step, doubl
   }
   std::cout << fmt::format(
       "One forward_dynamics call here: {:.0f} ns. \"model share\" ~ (RHS evaluations + one validity "
-      "check per step + one per sample) x that / wall time. Wall: median of {} runs (sampled and "
-      "end-only runs interleaved).\n\n",
+      "check per sample, and per step for cvode and arkode_dirk, whose rates at the step's end the "
+      "simulator cannot reuse) x that / wall time. Wall: median of {} runs (sampled and end-only "
+      "runs interleaved).\n\n",
       fd_cost * 1e9, repeats);
   std::cout << "| integrator | settings | output | wall [ms] | x real time | steps | rejected | RHS "
                "evals | us/step | model share | final payload err [m] | max payload err [m] | "
@@ -403,7 +416,12 @@ void bench_scenario(const std::string& path, int repeats, double rk4_step, doubl
     const SimulationResult& res = r.timed.result;
     const double wall = r.timed.wall_median;
     const double rtf = t_end / wall;
-    const long model_calls = res.stats.rhs_evaluations + res.stats.steps + res.series.rows();
+    // dopri5, rk4 and rodas4 hand the simulator f at the step's end for its validity check; the
+    // SUNDIALS integrators do not, so there the check evaluates the model once more per step.
+    const bool reuses_end_rates = r.integrator == "dopri5" || r.integrator == "rk4" ||
+                                  r.integrator == "rodas4";
+    const long model_calls = res.stats.rhs_evaluations +
+                             (reuses_end_rates ? 0 : res.stats.steps) + res.series.rows();
     std::cout << fmt::format(
         "| {}{} | {} | {} | {:.2f} | {:.0f} | {} | {} | {} | {:.2f} | {:.0f} % | {} | {} | {} |\n",
         r.integrator, status_note(res), r.settings, r.output, wall * 1e3, rtf, res.stats.steps,

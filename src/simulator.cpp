@@ -263,6 +263,25 @@ class Probe {
     u_ = source_.evaluate(ti, x, zdot_, out_);
     model_.forward_dynamics(q, qd, u_, qdd_, ws_);
     v.finite = qdd_.allFinite() && u_.allFinite();
+    return fill(x, v);
+  }
+
+  // The same from xdot = f(t, x) already evaluated (the integrator's last stage): qddot is its
+  // second block. Leaves the input and controller output of the last check() unchanged, so it
+  // must not be followed by record().
+  Validity check_with_rates(const VectorXd& x, const VectorXd& xdot) {
+    const int d = model_.dof();
+    Validity v{};
+    v.finite = x.allFinite() && xdot.allFinite();
+    if (!v.finite) return v;
+    qdd_ = xdot.segment(d, d);
+    return fill(x, v);
+  }
+
+ private:
+  Validity fill(const VectorXd& x, Validity& v) const {
+    const auto q = x.head(model_.dof());
+    const auto qd = x.segment(model_.dof(), model_.dof());
     v.hoist_length = model_.hoist_length(q);
     v.phi = q(coord::kPhi);
     v.theta = q(coord::kTheta);
@@ -274,6 +293,7 @@ class Probe {
     return v;
   }
 
+ public:
   // Appends one row; check(t, x) must have been called for this (t, x) just before.
   void record(double t, const VectorXd& x, const Validity& v, TimeSeries& ts) {
     const int d = model_.dof();
@@ -713,7 +733,9 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const
         t_checked = tsc;
         ++next_sample;
       }
-      const Validity ve = probe.check(t, integrator->state());
+      const VectorXd* rates = integrator->derivative_at_end();
+      const Validity ve = rates != nullptr ? probe.check_with_rates(integrator->state(), *rates)
+                                           : probe.check(t, integrator->state());
       if (!ve.valid()) {
         result.stats = integrator->stats();
         return stop_invalid(t_checked, t);

@@ -92,6 +92,9 @@ class Integrator {
   virtual const Eigen::VectorXd& state() const = 0;
   // Dense output of the last step, valid for previous_time() <= t <= time(). No allocation.
   virtual void interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const = 0;
+  // f(time(), state()) if the method has it at hand (the next step's first stage), else nullptr:
+  // lets a caller that needs the rates at the step's end skip evaluating them again.
+  virtual const Eigen::VectorXd* derivative_at_end() const { return nullptr; }
 
   virtual IntegratorStats stats() const = 0;
 };

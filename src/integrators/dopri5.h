@@ -35,6 +35,7 @@ class Dopri5Integrator final : public Integrator {
   double previous_time() const override { return t_previous_; }
   const Eigen::VectorXd& state() const override { return x_; }
   void interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const override;
+  const Eigen::VectorXd* derivative_at_end() const override { return &k1_; }
 
   IntegratorStats stats() const override { return stats_; }
 

@@ -34,6 +34,7 @@ class Rk4Integrator final : public Integrator {
   double previous_time() const override { return t_previous_; }
   const Eigen::VectorXd& state() const override { return x_; }
   void interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const override;
+  const Eigen::VectorXd* derivative_at_end() const override { return &f_; }
 
   IntegratorStats stats() const override { return stats_; }
 
