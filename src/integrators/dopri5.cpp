@@ -38,10 +38,6 @@ constexpr double kExponent = 0.2 - kBeta * 0.75;
 constexpr double kMinErrorOld = 1e-4;
 // A non-finite step says nothing about the error: shrink like CVODE after a failed RHS (ETACF).
 constexpr double kNonFiniteShrink = 0.25;
-// Hairer stretches the last step by up to 1% rather than leave a sliver before t_stop; against
-// max_step only roundoff is allowed.
-constexpr double kLandingStretch = 1.01;
-constexpr double kMaxStepSlack = 1e-9;
 
 }  // namespace
 
@@ -77,32 +73,6 @@ void Dopri5Integrator::restart(double t, const Eigen::VectorXd& x) {
   ++stats_.rhs_evaluations;
   start_finite_ = x_.allFinite() && k1_.allFinite();
   has_step_ = false;
-}
-
-double Dopri5Integrator::initial_step(double t_stop) {
-  const double n = static_cast<double>(x_.size());
-  const double rtol = options_.rtol;
-  const double atol = options_.atol;
-  // Never probe beyond t_stop: it may be a discontinuity of f.
-  double h_max = t_stop - t_;
-  if (options_.max_step > 0.0) h_max = std::min(h_max, options_.max_step);
-
-  auto scaled_rms = [&](const auto& v) {
-    return std::sqrt((v.array() / (atol + rtol * x_.array().abs())).square().sum() / n);
-  };
-  const double d0 = scaled_rms(x_);
-  const double d1 = scaled_rms(k1_);
-  double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
-  h0 = std::min(h0, h_max);
-
-  stage_ = x_ + h0 * k1_;
-  system_->derivatives(t_ + h0, stage_, k2_);
-  ++stats_.rhs_evaluations;
-  const double d2 = scaled_rms(k2_ - k1_) / h0;
-  const double d12 = std::max(d1, d2);  // a NaN d2 compares false and leaves d1
-  const double h1 = d12 <= 1e-15 ? std::max(1e-6, h0 * 1e-3) : std::pow(0.01 / d12, 1.0 / 5.0);
-  const double h = std::min({100.0 * h0, h1, h_max});
-  return (std::isfinite(h) && h > 0.0) ? h : h0;
 }
 
 double Dopri5Integrator::attempt(double h, double t_new) {
@@ -146,17 +116,19 @@ StepStatus Dopri5Integrator::step(double t_stop) {
   if (steps_since_initialize_ >= options_.max_steps) return StepStatus::kTooManySteps;
   if (!start_finite_) return StepStatus::kNonFinite;
 
-  if (h_ == 0.0) h_ = options_.initial_step > 0.0 ? options_.initial_step : initial_step(t_stop);
+  if (h_ == 0.0) {
+    h_ = options_.initial_step > 0.0
+             ? options_.initial_step
+             : integrator_checks::initial_step(*system_, t_, x_, k1_, t_stop, options_, order(),
+                                               stage_, k2_, stats_.rhs_evaluations);
+  }
   // Collapse means the error test or a non-finite stage asked for less than this; a small hint
   // (or a step shortened to land on a close t_stop) is not a collapse.
   const double h_floor = options_.min_step * (std::abs(t_) + 1.0);
   h_ = std::max(h_, h_floor);
   for (;;) {
     if (options_.max_step > 0.0) h_ = std::min(h_, options_.max_step);
-    double reach = kLandingStretch * h_;
-    if (options_.max_step > 0.0) reach = std::min(reach, (1.0 + kMaxStepSlack) * options_.max_step);
-    const bool landing = t_ + reach >= t_stop;
-    const double t_new = landing ? t_stop : t_ + h_;
+    const auto [t_new, landing] = integrator_checks::step_target(t_, h_, t_stop, options_.max_step);
     const double h = t_new - t_;
 
     const double error = attempt(h, t_new);

@@ -41,8 +41,6 @@ class Dopri5Integrator final : public Integrator {
 
  private:
   void restart(double t, const Eigen::VectorXd& x);
-  // Hairer's hinit: a first step from the size of x, f and an estimate of f'.
-  double initial_step(double t_stop);
   // One Dormand–Prince step of size h into x_new_ and k7_; returns the scaled error norm
   // (NaN or Inf if any value was non-finite).
   double attempt(double h, double t_new);

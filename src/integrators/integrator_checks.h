@@ -1,7 +1,9 @@
-// Checks shared by the integrators in this directory (private header, not installed).
+// Checks and step helpers shared by the integrators in this directory (private header, not
+// installed).
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -9,6 +11,7 @@
 #include <string>
 #include <string_view>
 
+#include "cranelab/integrator.h"
 #include "cranelab/ode_system.h"
 
 namespace cranelab::integrator_checks {
@@ -53,6 +56,65 @@ inline bool within_step(double t, double t0, double t1) {
   const double fuzz =
       kFuzzUlps * std::numeric_limits<double>::epsilon() * (std::abs(t1) + (t1 - t0));
   return t >= t0 - fuzz && t <= t1 + fuzz;
+}
+
+// Where an adaptive step of proposed size h from t goes: t + h, or exactly t_stop when the step
+// comes within 1 % of it (Hairer stretches the last step rather than leave a sliver before
+// t_stop; against max_step only round-off is allowed).
+struct StepTarget {
+  double t_new;
+  bool landing;  // t_new == t_stop
+};
+
+inline StepTarget step_target(double t, double h, double t_stop, double max_step) {
+  constexpr double kLandingStretch = 1.01;
+  constexpr double kMaxStepSlack = 1e-9;
+  double reach = kLandingStretch * h;
+  if (max_step > 0.0) reach = std::min(reach, (1.0 + kMaxStepSlack) * max_step);
+  const bool landing = t + reach >= t_stop;
+  return {landing ? t_stop : t + h, landing};
+}
+
+// Hairer's hinit (Hairer, Norsett & Wanner I, §II.4) with RMS norms: a first step for a method of
+// the given order from the sizes of x, f0 = f(t, x) and of one more evaluation, never probing
+// beyond t_stop (it may be a discontinuity of f). stage and f1 are scratch of x's size.
+inline double initial_step(OdeSystem& system, double t, const Eigen::VectorXd& x,
+                           const Eigen::VectorXd& f0, double t_stop,
+                           const IntegratorOptions& options, int order, Eigen::VectorXd& stage,
+                           Eigen::VectorXd& f1, long& rhs_evaluations) {
+  const double n = static_cast<double>(x.size());
+  double h_max = t_stop - t;
+  if (options.max_step > 0.0) h_max = std::min(h_max, options.max_step);
+  auto scaled_rms = [&](const auto& v) {
+    return std::sqrt((v.array() / (options.atol + options.rtol * x.array().abs())).square().sum() /
+                     n);
+  };
+  const double d0 = scaled_rms(x);
+  const double d1 = scaled_rms(f0);
+  double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+  h0 = std::min(h0, h_max);
+  stage = x + h0 * f0;
+  system.derivatives(t + h0, stage, f1);
+  ++rhs_evaluations;
+  const double d2 = scaled_rms(f1 - f0) / h0;
+  const double d12 = std::max(d1, d2);  // a NaN d2 compares false and leaves d1
+  const double h1 =
+      d12 <= 1e-15 ? std::max(1e-6, h0 * 1e-3) : std::pow(0.01 / d12, 1.0 / order);
+  const double h = std::min({100.0 * h0, h1, h_max});
+  return (std::isfinite(h) && h > 0.0) ? h : h0;
+}
+
+// The cubic Hermite interpolant of (x0, f0) at s = 0 and (x1, f1) at s = 1 on a step of size h:
+// a continuous extension of order 3 (local error O(h^4)). No allocation.
+inline void hermite_cubic(double s, double h, const Eigen::VectorXd& x0, const Eigen::VectorXd& f0,
+                          const Eigen::VectorXd& x1, const Eigen::VectorXd& f1,
+                          Eigen::Ref<Eigen::VectorXd> x) {
+  const double r = 1.0 - s;
+  const double h00 = (1.0 + 2.0 * s) * r * r;
+  const double h10 = s * r * r;
+  const double h01 = s * s * (3.0 - 2.0 * s);
+  const double h11 = -s * s * r;
+  x = h00 * x0 + (h10 * h) * f0 + h01 * x1 + (h11 * h) * f1;
 }
 
 }  // namespace cranelab::integrator_checks

@@ -104,14 +104,7 @@ void Rk4Integrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
     return;
   }
   const double h = t_ - t_previous_;
-  const double s = (t - t_previous_) / h;
-  const double r = 1.0 - s;
-  // Cubic Hermite basis on [0, 1].
-  const double h00 = (1.0 + 2.0 * s) * r * r;
-  const double h10 = s * r * r;
-  const double h01 = s * s * (3.0 - 2.0 * s);
-  const double h11 = -s * s * r;
-  x = h00 * x_previous_ + (h10 * h) * f_previous_ + h01 * x_ + (h11 * h) * f_;
+  integrator_checks::hermite_cubic((t - t_previous_) / h, h, x_previous_, f_previous_, x_, f_, x);
 }
 
 }  // namespace cranelab

@@ -22,8 +22,6 @@ constexpr double kFactorMin = 1.0 / 6.0;  // h_new <= 6 h
 constexpr double kFactorMax = 5.0;        // h_new >= 0.2 h
 constexpr double kMinErrorAccepted = 1e-2;
 constexpr double kNonFiniteShrink = 0.25;
-constexpr double kLandingStretch = 1.01;
-constexpr double kMaxStepSlack = 1e-9;
 
 double increment(double v) {
   return std::sqrt(std::numeric_limits<double>::epsilon() * std::max(1e-5, std::abs(v)));
@@ -74,30 +72,6 @@ void Rodas4Integrator::restart(double t, const Eigen::VectorXd& x) {
   jacobian_current_ = false;
   h_accepted_ = 0.0;
   rejected_ = false;
-}
-
-double Rodas4Integrator::initial_step(double t_stop) {
-  // As dopri5's (Hairer's hinit), for order 4.
-  const double n = static_cast<double>(x_.size());
-  double h_max = t_stop - t_;
-  if (options_.max_step > 0.0) h_max = std::min(h_max, options_.max_step);
-  auto scaled_rms = [&](const Eigen::VectorXd& v) {
-    return std::sqrt(
-        (v.array() / (options_.atol + options_.rtol * x_.array().abs())).square().sum() / n);
-  };
-  const double d0 = scaled_rms(x_);
-  const double d1 = scaled_rms(f0_);
-  double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
-  h0 = std::min(h0, h_max);
-  stage_ = x_ + h0 * f0_;
-  system_->derivatives(t_ + h0, stage_, scratch_);
-  ++stats_.rhs_evaluations;
-  scratch_ -= f0_;
-  const double d2 = scaled_rms(scratch_) / h0;
-  const double d12 = std::max(d1, d2);
-  const double h1 = d12 <= 1e-15 ? std::max(1e-6, h0 * 1e-3) : std::pow(0.01 / d12, 0.25);
-  const double h = std::min({100.0 * h0, h1, h_max});
-  return (std::isfinite(h) && h > 0.0) ? h : h0;
 }
 
 void Rodas4Integrator::build_jacobian() {
@@ -171,16 +145,18 @@ StepStatus Rodas4Integrator::step(double t_stop) {
   if (steps_since_initialize_ >= options_.max_steps) return StepStatus::kTooManySteps;
   if (!start_finite_) return StepStatus::kNonFinite;
 
-  if (h_ == 0.0) h_ = options_.initial_step > 0.0 ? options_.initial_step : initial_step(t_stop);
+  if (h_ == 0.0) {
+    h_ = options_.initial_step > 0.0
+             ? options_.initial_step
+             : integrator_checks::initial_step(*system_, t_, x_, f0_, t_stop, options_, order(),
+                                               stage_, scratch_, stats_.rhs_evaluations);
+  }
   const double h_floor = options_.min_step * (std::abs(t_) + 1.0);
   h_ = std::max(h_, h_floor);
   if (!jacobian_current_) build_jacobian();
   for (;;) {
     if (options_.max_step > 0.0) h_ = std::min(h_, options_.max_step);
-    double reach = kLandingStretch * h_;
-    if (options_.max_step > 0.0) reach = std::min(reach, (1.0 + kMaxStepSlack) * options_.max_step);
-    const bool landing = t_ + reach >= t_stop;
-    const double t_new = landing ? t_stop : t_ + h_;
+    const auto [t_new, landing] = integrator_checks::step_target(t_, h_, t_stop, options_.max_step);
     const double h = t_new - t_;
 
     const double error = attempt(h, t_new);
@@ -248,11 +224,8 @@ void Rodas4Integrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) cons
     return;
   }
   const double h = t_ - t_previous_;
-  const double s = (t - t_previous_) / h;
-  // Cubic Hermite: h00 = (1 + 2s)(1 - s)^2, h10 = s (1 - s)^2, h01 = s^2 (3 - 2s), h11 = s^2 (s - 1).
-  const double r = 1.0 - s;
-  x = ((1.0 + 2.0 * s) * r * r) * dense_x0_ + (h * s * r * r) * dense_f0_ +
-      (s * s * (3.0 - 2.0 * s)) * dense_x1_ + (h * s * s * (s - 1.0)) * dense_f1_;
+  integrator_checks::hermite_cubic((t - t_previous_) / h, h, dense_x0_, dense_f0_, dense_x1_,
+                                   dense_f1_, x);
 }
 
 }  // namespace cranelab

@@ -62,7 +62,6 @@ class Rodas4Integrator final : public Integrator {
   static constexpr int kStages = 6;  // rodas4_tableau::kStages
 
   void restart(double t, const Eigen::VectorXd& x);
-  double initial_step(double t_stop);
   // J (feedback columns) and f_t at (t_, x_), f(t_, x_) being f0_.
   void build_jacobian();
   // One step of size h into x_new_; returns the scaled error norm, NaN if a value was non-finite
