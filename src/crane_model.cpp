@@ -3,6 +3,7 @@
 
 #include "dynamics_kernel.h"
 
+#include <atomic>
 #include <cmath>
 #include <iostream>
 #include <stdexcept>
@@ -33,7 +34,11 @@ CraneModel::CraneModel(CraneParams params) : params_(std::move(params)), basis_(
                                                                 : params_.nominal_length);
     } else if (params_.cable_damping.size() != 0) {
       damping_.bottomRightCorner(n, n) = params_.cable_damping;
-      if (params_.allow_indefinite_damping && min_symmetric_eigenvalue(params_.cable_damping) < 0) {
+      // Once per process: a run builds the plant and the controller's design model, a sweep
+      // thousands of them, and the user opted in already.
+      static std::atomic<bool> warned{false};
+      if (params_.allow_indefinite_damping && min_symmetric_eigenvalue(params_.cable_damping) < 0 &&
+          !warned.exchange(true)) {
         std::cerr << "cranelab: warning: plant.cable_damping is indefinite (symmetric part has "
                      "eigenvalue "
                   << min_symmetric_eigenvalue(params_.cable_damping)

@@ -145,6 +145,13 @@ expect_exit 1 "simulate ending early" -- "$CRANELAB" simulate falling.toml --qui
   "$WORK/falling_out/summary.json" && pass "early end: status in summary.json" ||
   fail "early end: summary.json"
 
+# --- an opted-in indefinite D_ee warns once, although the run builds two models (plant, design) ---
+sed 's/^duration = .*/duration = 0.5/' "$SOURCE_DIR/scenarios/thesis/mu_tip_3_4.toml" >indefinite.toml
+expect_exit 0 "indefinite D_ee opted in" -- "$CRANELAB" simulate indefinite.toml --quiet -o "$WORK/indef_out"
+warnings=$(grep -c "plant.cable_damping is indefinite" "$WORK/stderr")
+[ "$warnings" -eq 1 ] && pass "indefinite D_ee: warned once" ||
+  fail "indefinite D_ee: $warnings warnings, expected 1"
+
 # --- the complete example of docs/scenarios.md ---------------------------------------------------
 "$PYTHON" - "$SOURCE_DIR/docs/scenarios.md" >example.toml <<'EOF'
 import re, sys

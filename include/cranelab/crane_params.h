@@ -35,7 +35,7 @@ struct CraneParams {
   // <= 0 means nominal_length. Must not exceed nominal_length.
   double cable_damping_length = -1.0;
   // Accept a D_ee whose symmetric part is not positive semidefinite (it can feed energy into the
-  // cable). Off by default; on, the model warns once.
+  // cable). Off by default; on, the first such model of the process warns (on stderr).
   bool allow_indefinite_damping = false;
 
   double cable_area() const;          // A = pi r_c^2 [m^2]
