@@ -39,14 +39,13 @@ def payload(out):
         return [(float(row[ix]), float(row[iy])) for row in r]
 
 
-# What the thesis figures plot, as functions of the time series' columns (names without units).
+# What the thesis figures plot: a column, or a column minus its desired value.
 FIGURE_QUANTITIES = {
-    "payload_x": lambda c: c["payload_x"], "payload_y": lambda c: c["payload_y"],
-    "payload_vx": lambda c: c["payload_vx"], "payload_vy": lambda c: c["payload_vy"],
-    "f": lambda c: c["f"], "tau": lambda c: c["tau"], "theta": lambda c: c["theta"],
-    "error_x": lambda c: c["payload_x"] - c["rho_d_x"], "error_y": lambda c: c["payload_y"] - c["rho_d_y"],
-    "error_vx": lambda c: c["payload_vx"] - c["rhodot_d_x"],
-    "error_vy": lambda c: c["payload_vy"] - c["rhodot_d_y"],
+    "payload_x": ("payload_x", None), "payload_y": ("payload_y", None),
+    "payload_vx": ("payload_vx", None), "payload_vy": ("payload_vy", None),
+    "f": ("f", None), "tau": ("tau", None), "theta": ("theta", None),
+    "error_x": ("payload_x", "rho_d_x"), "error_y": ("payload_y", "rho_d_y"),
+    "error_vx": ("payload_vx", "rhodot_d_x"), "error_vy": ("payload_vy", "rhodot_d_y"),
 }
 
 
@@ -58,34 +57,28 @@ def columns(out):
     return {name: [row[i] for row in rows] for i, name in enumerate(head)}
 
 
+def quantity(cols, value, desired):
+    if desired is None:
+        return cols[value]
+    return [a - b for a, b in zip(cols[value], cols[desired])]
+
+
 def figure_error(run_out, ref_out):
     """max over the plotted quantities of max |run - reference| / (range of the reference)."""
     a, b = columns(run_out), columns(ref_out)
     worst, which = 0.0, "-"
-    for name, fn in FIGURE_QUANTITIES.items():
-        try:
-            x, y = fn(_Vec(a)), fn(_Vec(b))
-        except KeyError:
-            continue
+    for name, (value, desired) in FIGURE_QUANTITIES.items():
+        if value not in b or (desired is not None and desired not in b):
+            continue  # open-loop runs have no desired trajectory
+        x, y = quantity(a, value, desired), quantity(b, value, desired)
         n = min(len(x), len(y))
-        span = max(y[:n]) - min(y[:n])
-        if n == 0 or span <= 0.0:
+        span = max(y[:n]) - min(y[:n]) if n else 0.0
+        if span <= 0.0:
             continue
         e = max(abs(x[i] - y[i]) for i in range(n)) / span
         if e > worst:
             worst, which = e, name
     return worst, which
-
-
-class _Vec(dict):
-    """Columns with elementwise subtraction, for FIGURE_QUANTITIES."""
-    def __getitem__(self, key):
-        return _Col(dict.__getitem__(self, key))
-
-
-class _Col(list):
-    def __sub__(self, other):
-        return _Col(u - v for u, v in zip(self, other))
 
 
 def tightened(text):

@@ -416,10 +416,12 @@ void bench_scenario(const std::string& path, int repeats, double rk4_step, doubl
     const SimulationResult& res = r.timed.result;
     const double wall = r.timed.wall_median;
     const double rtf = t_end / wall;
-    // dopri5, rk4 and rodas4 hand the simulator f at the step's end for its validity check; the
-    // SUNDIALS integrators do not, so there the check evaluates the model once more per step.
-    const bool reuses_end_rates = r.integrator == "dopri5" || r.integrator == "rk4" ||
-                                  r.integrator == "rodas4";
+    // An integrator that holds f at the step's end (Integrator::derivative_at_end) spares the
+    // simulator's validity check a model evaluation per step; the SUNDIALS ones do not.
+    const bool reuses_end_rates =
+        cranelab::make_integrator(cranelab::parse_integrator_kind(r.integrator),
+                                  cranelab::IntegratorOptions{})
+            ->derivative_at_end() != nullptr;
     const long model_calls = res.stats.rhs_evaluations +
                              (reuses_end_rates ? 0 : res.stats.steps) + res.series.rows();
     std::cout << fmt::format(

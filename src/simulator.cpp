@@ -278,22 +278,6 @@ class Probe {
     return fill(x, v);
   }
 
- private:
-  Validity fill(const VectorXd& x, Validity& v) const {
-    const auto q = x.head(model_.dof());
-    const auto qd = x.segment(model_.dof(), model_.dof());
-    v.hoist_length = model_.hoist_length(q);
-    v.phi = q(coord::kPhi);
-    v.theta = q(coord::kTheta);
-    v.tension = model_.tension(q, qd, qdd_);
-    v.hoist_margin = v.hoist_length - min_length_;
-    v.drum_margin = v.phi;
-    v.sway_margin = std::numbers::pi / 2 - std::abs(v.theta);
-    v.slack_margin = std::min(v.tension.winch, v.tension.payload) - slack_ + slack_roundoff_;
-    return v;
-  }
-
- public:
   // Appends one row; check(t, x) must have been called for this (t, x) just before.
   void record(double t, const VectorXd& x, const Validity& v, TimeSeries& ts) {
     const int d = model_.dof();
@@ -335,6 +319,20 @@ class Probe {
   }
 
  private:
+  Validity fill(const VectorXd& x, Validity& v) const {
+    const auto q = x.head(model_.dof());
+    const auto qd = x.segment(model_.dof(), model_.dof());
+    v.hoist_length = model_.hoist_length(q);
+    v.phi = q(coord::kPhi);
+    v.theta = q(coord::kTheta);
+    v.tension = model_.tension(q, qd, qdd_);
+    v.hoist_margin = v.hoist_length - min_length_;
+    v.drum_margin = v.phi;
+    v.sway_margin = std::numbers::pi / 2 - std::abs(v.theta);
+    v.slack_margin = std::min(v.tension.winch, v.tension.payload) - slack_ + slack_roundoff_;
+    return v;
+  }
+
   static double at(const DiagnosticVector& v, int i) {
     return i < v.size() ? v(i) : std::numeric_limits<double>::quiet_NaN();
   }

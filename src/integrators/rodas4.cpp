@@ -6,7 +6,6 @@
 #include <limits>
 
 #include "integrator_checks.h"
-#include "rodas4_tableau.h"
 
 namespace cranelab {
 namespace {

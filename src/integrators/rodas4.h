@@ -35,6 +35,7 @@
 #include <Eigen/LU>
 
 #include "cranelab/integrator.h"
+#include "rodas4_tableau.h"
 
 namespace cranelab {
 
@@ -59,7 +60,7 @@ class Rodas4Integrator final : public Integrator {
   IntegratorStats stats() const override { return stats_; }
 
  private:
-  static constexpr int kStages = 6;  // rodas4_tableau::kStages
+  static constexpr int kStages = rodas4_tableau::kStages;
 
   void restart(double t, const Eigen::VectorXd& x);
   // J (feedback columns) and f_t at (t_, x_), f(t_, x_) being f0_.
