@@ -30,6 +30,40 @@ struct Types {
   using MatD = Eigen::Matrix<double, kD, kD, 0, kMaxD, kMaxD>;
 };
 
+// Solves m x = b for symmetric positive definite m of fixed size D in place (b becomes x; the
+// lower triangle of m its Cholesky factor); false if a pivot is not positive. The same algorithm
+// as Eigen's LLT (Cholesky-Banachiewicz, then two triangular solves), written with loop bounds
+// known at compile time so the compiler unrolls it: for D = 3 and 5 Eigen 3.4's unblocked LLT
+// with its solve took 45 % of a whole forward_dynamics call (perf, fifth session). Checked by the
+// Lagrange residual of forward_dynamics (test_lagrangian, N = 0..5: fixed sizes and Eigen's LLT
+// for the dynamic one) and the non-positive-definite NaN (test_model_limits).
+template <int D>
+bool cholesky_solve(Eigen::Matrix<double, D, D>& m, Eigen::Matrix<double, D, 1>& b) {
+  for (int j = 0; j < D; ++j) {
+    double pivot = m(j, j);
+    for (int k = 0; k < j; ++k) pivot -= m(j, k) * m(j, k);
+    if (!(pivot > 0.0)) return false;  // also false for NaN
+    const double ljj = std::sqrt(pivot);
+    m(j, j) = ljj;
+    for (int i = j + 1; i < D; ++i) {
+      double v = m(i, j);
+      for (int k = 0; k < j; ++k) v -= m(i, k) * m(j, k);
+      m(i, j) = v / ljj;
+    }
+  }
+  for (int i = 0; i < D; ++i) {  // L y = b
+    double v = b(i);
+    for (int k = 0; k < i; ++k) v -= m(i, k) * b(k);
+    b(i) = v / m(i, i);
+  }
+  for (int i = D - 1; i >= 0; --i) {  // L' x = y
+    double v = b(i);
+    for (int k = i + 1; k < D; ++k) v -= m(k, i) * b(k);
+    b(i) = v / m(i, i);
+  }
+  return true;
+}
+
 template <int N>
 class Kernel final : public DynamicsKernel {
   using T = Types<N>;
@@ -232,15 +266,21 @@ class Kernel final : public DynamicsKernel {
     }
     MatD m(3 + n_, 3 + n_);
     fill_mass(t, m);
-    Eigen::LLT<MatD> llt(m);
     Eigen::Map<VecD> out(qdd, 3 + n_);
-    if (llt.info() != Eigen::Success) {
+    bool positive_definite;
+    if constexpr (T::kFixed) {
+      positive_definite = cholesky_solve(m, rhs);
+      out = rhs;
+    } else {
+      Eigen::LLT<MatD> llt(m);
+      positive_definite = llt.info() == Eigen::Success;
+      if (positive_definite) out = llt.solve(rhs);
+    }
+    if (!positive_definite) {
       // Not positive definite in floating point: report it as a non-finite result, which the
       // simulator turns into a status, rather than returning a meaningless solve.
       out.setConstant(std::numeric_limits<double>::quiet_NaN());
-      return;
     }
-    out = llt.solve(rhs);
   }
   double kinetic_energy(const double* q, const double* qdp) const override {
     Terms t;
