@@ -320,6 +320,10 @@ void bench_scenario(const std::string& path, int repeats, double rk4_step, doubl
   add("dopri5", tol, dopri);
   const double dopri_error = rows.front().error.max_error;
 
+  SimulationOptions dop853 = base;
+  dop853.integrator = IntegratorKind::kDop853;
+  add("dop853", tol, dop853);
+
   SimulationOptions rk4 = base;
   rk4.integrator = IntegratorKind::kRk4;
   std::string rk4_note;

@@ -64,7 +64,7 @@ using Eigen::VectorXd;
 // Energy balance along a run, relative to the energy scale of the run (energy_scale() below).
 // Each integrator's local error perturbs the energy by <~ rtol x scale per step and the
 // perturbations of an oscillation largely cancel; measured at rtol 1e-12 over 36 s: DOPRI5
-// <= 1.2e-13, RK4 (h = 1e-4 s) <= 8e-13, CVODE <= 1e-11. 1e-10 keeps a margin of 10 over the
+// <= 1.2e-13, DOP853 <= 4.4e-14, RK4 (h = 1e-4 s) <= 8e-13, CVODE <= 1e-11. 1e-10 keeps a margin of 10 over the
 // loosest and still fails a model whose power is off by 1e-10 x 4e4 J / 36 s ~ 1e-7 W.
 constexpr double kEnergyRelTol = 1e-10;
 constexpr double kTightRtol = 1e-12;
@@ -342,7 +342,8 @@ INSTANTIATE_TEST_SUITE_P(ModesAndIntegrators, Conservation,
                          ::testing::Combine(::testing::Values(0, 2, 4),
                                             ::testing::Values(IntegratorKind::kDopri5,
                                                               IntegratorKind::kCvodeBdf,
-                                                              IntegratorKind::kRk4)),
+                                                              IntegratorKind::kRk4,
+                                                              IntegratorKind::kDop853)),
                          [](const auto& info) {
                            return "N" + std::to_string(std::get<0>(info.param)) + "_" +
                                   name_of(std::get<1>(info.param));
@@ -390,7 +391,8 @@ TEST(PowerBalance, EnergyChangeIsInputWorkMinusDissipation) {
   const Start s = displaced_start(model);
   const OpenLoopInput input = sine_inputs(s.holding_torque);
   for (IntegratorKind kind :
-       {IntegratorKind::kDopri5, IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4}) {
+       {IntegratorKind::kDopri5, IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4,
+        IntegratorKind::kDop853}) {
     const bool rodas = kind == IntegratorKind::kRodas4;
     const SimulationOptions opt = sim_options(kind, 10.0, rodas ? kRodas4Rtol : kTightRtol,
                                               rodas ? kRodas4Atol : kTightAtol, 1e-4);

@@ -153,6 +153,8 @@ constexpr double kDopri5GlobalErrorFactor = 20.0;
 constexpr double kCvodeGlobalErrorFactor = 1000.0;
 // RODAS4 (observed <= 2.1: it propagates the 4th-order solution, the estimate is 3rd order).
 constexpr double kRodas4GlobalErrorFactor = 20.0;
+// DOP853 (observed <= 1.5: it propagates the 8th-order solution; its estimate is of order 5).
+constexpr double kDop853GlobalErrorFactor = 20.0;
 // RK4 at h = 1e-3 on systems with rates <= 2 1/s is accurate to ~3e-12; allow 1e-9.
 constexpr double kRk4Error = 1e-9;
 
@@ -162,6 +164,8 @@ double global_error_factor(IntegratorKind kind) {
       return kCvodeGlobalErrorFactor;
     case IntegratorKind::kRodas4:
       return kRodas4GlobalErrorFactor;
+    case IntegratorKind::kDop853:
+      return kDop853GlobalErrorFactor;
     default:
       return kDopri5GlobalErrorFactor;
   }
@@ -437,6 +441,7 @@ TEST_P(IntegratorTest, ReportsItsProperties) {
   const int expected_order = GetParam() == IntegratorKind::kRk4      ? 4
                              : GetParam() == IntegratorKind::kRodas4 ? 4
                              : GetParam() == IntegratorKind::kDopri5 ? 5
+                             : GetParam() == IntegratorKind::kDop853 ? 8
                                                                      : options().cvode_max_order;
   EXPECT_EQ(integrator->order(), expected_order);
 }
@@ -505,7 +510,8 @@ TEST_P(IntegratorTest, StepInterpolateAndReinitializeDoNotAllocate) {
 
 INSTANTIATE_TEST_SUITE_P(AllKinds, IntegratorTest,
                          ::testing::Values(IntegratorKind::kRk4, IntegratorKind::kDopri5,
-                                           IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4),
+                                           IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4,
+                                           IntegratorKind::kDop853),
                          [](const ::testing::TestParamInfo<IntegratorKind>& info) {
                            return label(info.param);
                          });
@@ -767,7 +773,8 @@ TEST(IntegratorComparison, EnergyDriftOnHarmonicOscillator) {
 
 TEST(IntegratorFactory, ParsesAndPrintsNames) {
   for (IntegratorKind kind : {IntegratorKind::kRk4, IntegratorKind::kDopri5,
-                              IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4}) {
+                              IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4,
+                              IntegratorKind::kDop853}) {
     EXPECT_EQ(parse_integrator_kind(to_string(kind)), kind);
   }
   try {
@@ -802,7 +809,8 @@ TEST(IntegratorFactory, RejectsBadOptionsNamingThem) {
     IntegratorOptions options;
     c.spoil(options);
     for (IntegratorKind kind : {IntegratorKind::kRk4, IntegratorKind::kDopri5,
-                                IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4}) {
+                                IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4,
+                                IntegratorKind::kDop853}) {
       try {
         make_integrator(kind, options);
         ADD_FAILURE() << c.option << " accepted by " << to_string(kind);

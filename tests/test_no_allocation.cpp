@@ -245,7 +245,8 @@ TEST_P(StepLoopNoAllocation, StepsDenseOutputAndRestartsDoNotAllocate) {
 INSTANTIATE_TEST_SUITE_P(IntegratorsAndModes, StepLoopNoAllocation,
                          ::testing::Combine(::testing::Values(IntegratorKind::kDopri5,
                                                               IntegratorKind::kRk4,
-                                                              IntegratorKind::kRodas4),
+                                                              IntegratorKind::kRodas4,
+                                                              IntegratorKind::kDop853),
                                             ::testing::Values(0, 2, 8)),
                          [](const auto& info) {
                            return std::string(to_string(std::get<0>(info.param))) + "_N" +

@@ -16,9 +16,10 @@
 
 namespace cranelab {
 
-enum class IntegratorKind { kRk4, kDopri5, kCvodeBdf, kArkodeDirk, kRodas4 };
+enum class IntegratorKind { kRk4, kDopri5, kCvodeBdf, kArkodeDirk, kRodas4, kDop853 };
 
-// "rk4", "dopri5", "cvode", "arkode_dirk", "rodas4"; throws std::invalid_argument naming the allowed values otherwise.
+// "rk4", "dopri5", "cvode", "arkode_dirk", "rodas4", "dop853"; throws std::invalid_argument naming
+// the allowed values otherwise.
 IntegratorKind parse_integrator_kind(std::string_view name);
 std::string_view to_string(IntegratorKind kind);
 

@@ -8,6 +8,7 @@
 
 #include "cranelab/integrator.h"
 #include "cvode_integrator.h"
+#include "dop853.h"
 #include "dopri5.h"
 #include "integrator_checks.h"
 #include "rk4.h"
@@ -32,6 +33,7 @@ constexpr KindName kKindNames[] = {
     {IntegratorKind::kCvodeBdf, "cvode"},
     {IntegratorKind::kArkodeDirk, "arkode_dirk"},
     {IntegratorKind::kRodas4, "rodas4"},
+    {IntegratorKind::kDop853, "dop853"},
 };
 
 std::string allowed_names() {
@@ -119,6 +121,8 @@ std::unique_ptr<Integrator> make_integrator(IntegratorKind kind, const Integrato
       return make_arkode_dirk_integrator(options);
     case IntegratorKind::kRodas4:
       return std::make_unique<Rodas4Integrator>(options);
+    case IntegratorKind::kDop853:
+      return std::make_unique<Dop853Integrator>(options);
   }
   throw std::invalid_argument("make_integrator: unknown IntegratorKind " +
                               std::to_string(static_cast<int>(kind)));
