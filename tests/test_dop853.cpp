@@ -10,13 +10,12 @@
 // continuous extension w(theta) has order p when w(theta)' Phi(t) = theta^|t| / gamma(t) there.
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "cranelab/integrator.h"
 #include "cranelab/ode_system.h"
@@ -127,8 +126,8 @@ TEST(Dop853Tableau, TreeCountsAreTheNumbersOfRootedTrees) {
   const std::vector<Tree> trees = trees_up_to(9, stage_matrix());
   const int expected[] = {0, 1, 1, 2, 4, 9, 20, 48, 115, 286};  // OEIS A000081
   for (int n = 1; n <= 9; ++n) {
-    const auto count = std::count_if(trees.begin(), trees.end(),
-                                     [n](const Tree& t) { return t.order == n; });
+    const auto count =
+        std::count_if(trees.begin(), trees.end(), [n](const Tree& t) { return t.order == n; });
     EXPECT_EQ(count, expected[n]) << "order " << n;
   }
 }
@@ -166,7 +165,8 @@ TEST(Dop853Tableau, ContinuousExtensionIsOfOrderSeven) {
   const std::vector<Tree> trees = trees_up_to(8, stage_matrix());
   for (double theta : {0.1, 0.37, 0.5, 0.83}) {
     const std::vector<double> r = residuals_by_order(trees, dense_weights(theta), 8, theta);
-    for (int n = 1; n <= 7; ++n) EXPECT_LT(r[n], kCoefficientTol) << "theta " << theta << ", order " << n;
+    for (int n = 1; n <= 7; ++n)
+      EXPECT_LT(r[n], kCoefficientTol) << "theta " << theta << ", order " << n;
     EXPECT_GT(r[8], kViolated) << "theta " << theta;
   }
   // At theta = 1 it is the step's end, x1, of order 8.
@@ -218,7 +218,8 @@ TEST(Dop853, EighthOrderAtFixedStepsWithSeventhOrderDenseOutput) {
     while (integrator->time() < kEnd * (1.0 - 1e-12)) {
       ASSERT_EQ(integrator->step(kEnd), StepStatus::kOk);
       for (double s : {0.25, 0.5, 0.75}) {
-        const double t = integrator->previous_time() + s * (integrator->time() - integrator->previous_time());
+        const double t =
+            integrator->previous_time() + s * (integrator->time() - integrator->previous_time());
         integrator->interpolate(t, x);
         dense_error = std::max(dense_error, std::abs(x[0] - RationalDecay::exact(t)));
       }
@@ -247,7 +248,7 @@ TEST(Dop853, DenseOutputStagesAreEvaluatedOncePerInterpolatedStep) {
   options.atol = 1e-10;
   auto integrator = make_integrator(IntegratorKind::kDop853, options);
   integrator->initialize(system, 0.0, Eigen::Vector2d(1.0, 0.0));
-  constexpr double kFar = 1e3;  // no step lands on it
+  constexpr double kFar = 1e3;                         // no step lands on it
   ASSERT_EQ(integrator->step(kFar), StepStatus::kOk);  // the first step also pays hinit
   VectorXd x(2);
   for (int k = 0; k < 20; ++k) {
@@ -325,9 +326,10 @@ TEST(Dop853, TightToleranceTakesFewerEvaluationsThanDopri5) {
   ASSERT_EQ(a.status, StepStatus::kOk);
   ASSERT_EQ(b.status, StepStatus::kOk);
   const double error_a = max_abs_error(a.x, exact.x), error_b = max_abs_error(b.x, exact.x);
-  std::printf("[ dop853   ] pendulum rtol 1e-10: dop853 %ld evaluations, error %.1e; dopri5 %ld, "
-              "error %.1e\n",
-              a.stats.rhs_evaluations, error_a, b.stats.rhs_evaluations, error_b);
+  std::printf(
+      "[ dop853   ] pendulum rtol 1e-10: dop853 %ld evaluations, error %.1e; dopri5 %ld, "
+      "error %.1e\n",
+      a.stats.rhs_evaluations, error_a, b.stats.rhs_evaluations, error_b);
   EXPECT_LT(2 * a.stats.rhs_evaluations, b.stats.rhs_evaluations);
   EXPECT_LT(error_a, 10.0 * error_b);  // and not by being less accurate
 }

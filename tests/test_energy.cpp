@@ -64,8 +64,9 @@ using Eigen::VectorXd;
 // Energy balance along a run, relative to the energy scale of the run (energy_scale() below).
 // Each integrator's local error perturbs the energy by <~ rtol x scale per step and the
 // perturbations of an oscillation largely cancel; measured at rtol 1e-12 over 36 s: DOPRI5
-// <= 1.2e-13, DOP853 <= 4.4e-14, RK4 (h = 1e-4 s) <= 8e-13, CVODE <= 1e-11. 1e-10 keeps a margin of 10 over the
-// loosest and still fails a model whose power is off by 1e-10 x 4e4 J / 36 s ~ 1e-7 W.
+// <= 1.2e-13, DOP853 <= 4.4e-14, RK4 (h = 1e-4 s) <= 8e-13, CVODE <= 1e-11. 1e-10 keeps a margin
+// of 10 over the loosest and still fails a model whose power is off by 1e-10 x 4e4 J / 36 s ~
+// 1e-7 W.
 constexpr double kEnergyRelTol = 1e-10;
 constexpr double kTightRtol = 1e-12;
 constexpr double kTightAtol = 1e-14;

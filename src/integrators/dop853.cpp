@@ -71,7 +71,8 @@ void Dop853Integrator::restart(double t, const Eigen::VectorXd& x) {
   t_ = t;
   t_previous_ = t;
   x_ = x;
-  system_->derivatives(t_, x_, accepted_[kEndStage]);  // the slope from before a discontinuity is stale
+  system_->derivatives(t_, x_,
+                       accepted_[kEndStage]);  // the slope from before a discontinuity is stale
   ++stats_.rhs_evaluations;
   trial_[0] = accepted_[kEndStage];
   start_finite_ = x_.allFinite() && trial_[0].allFinite();
@@ -96,8 +97,7 @@ double Dop853Integrator::attempt(double h) {
     const double w3 = kA[kStages][j] - kBhh[j];
     if (w3 != 0.0) error3_.noalias() += w3 * trial_[j];
   }
-  const auto scale =
-      options_.atol + options_.rtol * x_.array().abs().max(x_new_.array().abs());
+  const auto scale = options_.atol + options_.rtol * x_.array().abs().max(x_new_.array().abs());
   const double error5 = (stage_.array() / scale).square().sum();
   const double error3 = (error3_.array() / scale).square().sum();
   double denominator = error5 + kThirdOrderWeight * error3;

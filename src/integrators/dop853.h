@@ -23,9 +23,8 @@
 // state() and the dense output stay those of the last accepted step.
 #pragma once
 
-#include <array>
-
 #include <Eigen/Core>
+#include <array>
 
 #include "cranelab/integrator.h"
 #include "dop853_tableau.h"
@@ -69,14 +68,14 @@ class Dop853Integrator final : public Integrator {
 
   double t_ = 0.0;
   double t_previous_ = 0.0;
-  double h_ = 0.0;  // proposal for the next step; 0 = not chosen yet
+  double h_ = 0.0;         // proposal for the next step; 0 = not chosen yet
   bool rejected_ = false;  // the last attempt was rejected: the next accepted step may not grow
   bool has_step_ = false;
   bool start_finite_ = false;
   long steps_since_initialize_ = 0;
 
   Eigen::VectorXd x_, x_new_, x_old_, stage_, error3_;  // x_old_: the last accepted step's start
-  Stages trial_;     // stages of the step being attempted
+  Stages trial_;                                        // stages of the step being attempted
   Stages accepted_;  // stages of the last accepted step; [kEndStage] = f(t_, x_)
 
   // Dense output of the last accepted step, built on demand.
