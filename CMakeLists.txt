@@ -55,7 +55,7 @@ target_compile_options(cranelab PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-unin
 target_link_libraries(cranelab
   PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus
   PRIVATE SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
-          fmt::fmt Threads::Threads)
+          fmt::fmt Threads::Threads quadmath)
 if(CRANELAB_EIGEN_NAN_INIT)
   target_compile_definitions(cranelab PUBLIC EIGEN_INITIALIZE_MATRICES_BY_NAN)
 endif()

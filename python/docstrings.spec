@@ -51,6 +51,7 @@ format_summary_json             | output_writer.h     | std::string format_summa
 crane_params_h                  | crane_params.h      | @file
 CraneParams_validate            | crane_params.h      | void validate() const;
 CraneParams_modes               | crane_params.h      | int modes = 2;
+CraneParams_basis               | crane_params.h      | RitzBasisKind basis
 CraneParams_cable_damping       | crane_params.h      | Eigen::MatrixXd cable_damping;
 CraneParams_cable_damping_ratio | crane_params.h      | double cable_damping_ratio
 CraneParams_cable_damping_length | crane_params.h     | double cable_damping_length

@@ -17,8 +17,19 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
 
-CraneModel::CraneModel(CraneParams params) : params_(std::move(params)), basis_(params_.modes) {
-  params_.validate();
+namespace {
+
+// Validated before the basis is built from it (an orthonormal basis of too many modes would not
+// be computable).
+CraneParams validated(CraneParams p) {
+  p.validate();
+  return p;
+}
+
+}  // namespace
+
+CraneModel::CraneModel(CraneParams params)
+    : params_(validated(std::move(params))), basis_(params_.modes, params_.basis) {
   const int n = params_.modes;
   mu_ = params_.cable_mass_per_length();
   ea_ = params_.cable_youngs_modulus * params_.cable_area();

@@ -52,6 +52,17 @@ double min_symmetric_eigenvalue(const Eigen::MatrixXd& a) {
 
 std::span<const ScalarField> plant_scalar_fields() { return kScalarFields; }
 
+RitzBasisKind parse_ritz_basis_kind(std::string_view name) {
+  if (name == "sine") return RitzBasisKind::kSine;
+  if (name == "orthonormal") return RitzBasisKind::kOrthonormal;
+  throw std::invalid_argument(
+      fmt::format("plant.basis = \"{}\" is not one of: sine, orthonormal", name));
+}
+
+std::string_view to_string(RitzBasisKind kind) {
+  return kind == RitzBasisKind::kOrthonormal ? "orthonormal" : "sine";
+}
+
 double CraneParams::cable_area() const { return std::numbers::pi * cable_radius * cable_radius; }
 
 double CraneParams::cable_mass_per_length() const { return cable_density * cable_area(); }
@@ -65,9 +76,18 @@ void CraneParams::validate() const {
                                               f.key, v, f.unit, range_text(f)));
     }
   }
-  if (modes < 0 || modes > kMaxModes) {
-    throw std::invalid_argument(
-        fmt::format("plant.modes = {} is out of range; allowed: integer 0..{}", modes, kMaxModes));
+  if (basis != RitzBasisKind::kSine && basis != RitzBasisKind::kOrthonormal) {
+    throw std::invalid_argument(fmt::format("plant.basis = {} is not a RitzBasisKind",
+                                            static_cast<int>(basis)));
+  }
+  const int max_modes = basis == RitzBasisKind::kSine ? kMaxSineModes : kMaxModes;
+  if (modes < 0 || modes > max_modes) {
+    throw std::invalid_argument(fmt::format(
+        "plant.modes = {} is out of range for plant.basis = \"{}\"; allowed: integer 0..{}{}", modes,
+        to_string(basis), max_modes,
+        basis == RitzBasisKind::kSine
+            ? fmt::format(" (up to {} with plant.basis = \"orthonormal\")", kMaxModes)
+            : std::string()));
   }
   if (modes > 0 && !(cable_density > 0.0)) {
     throw std::invalid_argument(fmt::format(

@@ -38,6 +38,7 @@ toml::table plant_table(const CraneParams& p) {
   toml::table t;
   for (const ScalarField& f : plant_scalar_fields()) t.insert(f.key, p.*f.member);
   t.insert("modes", static_cast<int64_t>(p.modes));
+  t.insert("basis", std::string(to_string(p.basis)));
   t.insert("cable_damping", matrix_array(p.cable_damping));
   if (p.cable_damping_ratio >= 0.0) t.insert("cable_damping_ratio", p.cable_damping_ratio);
   if (p.cable_damping_length > 0.0) t.insert("cable_damping_length", p.cable_damping_length);

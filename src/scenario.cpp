@@ -284,7 +284,7 @@ void read_plant(const Reporter& rep, const toml::table* table, CraneParams& p) {
   std::vector<std::string_view> allowed;
   for (const ScalarField& f : plant_scalar_fields()) allowed.push_back(f.key);
   for (std::string_view k :
-       {"modes", "cable_damping", "cable_damping_ratio", "cable_damping_length",
+       {"modes", "basis", "cable_damping", "cable_damping_ratio", "cable_damping_length",
         "allow_indefinite_damping"}) {
     allowed.push_back(k);
   }
@@ -295,6 +295,13 @@ void read_plant(const Reporter& rep, const toml::table* table, CraneParams& p) {
     if (const auto v = s.number(f.key)) p.*f.member = *v;
   }
   if (const auto m = s.integer("modes", 0, kMaxModes)) p.modes = static_cast<int>(*m);
+  if (const auto name = s.string("basis")) {
+    try {
+      p.basis = parse_ritz_basis_kind(*name);
+    } catch (const std::invalid_argument& e) {
+      s.fail(s.find("basis"), e.what());
+    }
+  }
   if (const auto z = s.number("cable_damping_ratio", Range{0.0, 1.0, false, true})) {
     p.cable_damping_ratio = *z;
   }

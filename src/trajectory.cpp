@@ -93,7 +93,7 @@ DesiredMap::DesiredMap(const CraneParams& params, StretchModel stretch)
     throw std::invalid_argument(
         "stretch = \"static\" needs a flexible cable (modes >= 1); the rigid cable has no stretch, "
         "use stretch = \"none\"");
-  const RitzBasis basis(params.modes);
+  const RitzBasis basis(params.modes, params.basis);
   const double ea = params.cable_youngs_modulus * params.cable_area();
   const double mu = params.cable_mass_per_length();
   const double g = params.gravity;

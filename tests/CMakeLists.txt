@@ -14,6 +14,7 @@ cranelab_add_test(test_rodas4 test_rodas4.cpp)
 # The tableau is a private header of the library.
 target_include_directories(test_rodas4 PRIVATE ${PROJECT_SOURCE_DIR}/src/integrators)
 cranelab_add_test(test_dop853 test_dop853.cpp)
+cranelab_add_test(test_orthonormal_basis test_orthonormal_basis.cpp)
 target_include_directories(test_dop853 PRIVATE ${PROJECT_SOURCE_DIR}/src/integrators)
 cranelab_add_test(test_rigid_reduction test_rigid_reduction.cpp)
 cranelab_add_test(test_trajectory test_trajectory.cpp)

@@ -269,7 +269,8 @@ TEST(MassMatrix, SymmetricPositiveDefiniteEqualsHessianOfTAndGivesT) {
   }
 }
 
-// The header promises an SPD M for every allowed N (validate() accepts modes up to kMaxModes).
+// The header promises an SPD M for every allowed N (validate() accepts up to kMaxSineModes sines
+// and kMaxModes orthonormal functions).
 // The sines sin(k pi xi / 2), k = 1..N, restricted to [0, 1] are nearly linearly dependent (their
 // Gram matrix Lambda_22 has ~N/2 eigenvalues near 1 and the rest decaying geometrically, like a
 // time-frequency concentration operator), so M_ee = rho A l Lambda_22 + m2 Psi_l' Psi_l loses
@@ -280,9 +281,11 @@ TEST(MassMatrix, NumericallyPositiveDefiniteForEveryAllowedModeCount) {
   SCOPED_TRACE("seed " + std::to_string(seed));
   std::mt19937 rng(seed);
   int first_failure = -1;
-  for (int n = 1; n <= kMaxModes; ++n) {
-    SCOPED_TRACE("N = " + std::to_string(n));
-    const CraneParams p = section_34(n);
+  for (const RitzBasisKind basis : {RitzBasisKind::kSine, RitzBasisKind::kOrthonormal})
+  for (int n = 1; n <= (basis == RitzBasisKind::kSine ? kMaxSineModes : kMaxModes); ++n) {
+    SCOPED_TRACE("N = " + std::to_string(n) + ", basis " + std::string(to_string(basis)));
+    CraneParams p = section_34(n);
+    p.basis = basis;
     const CraneModel model(p);
     auto ws = model.make_workspace();
     Eigen::MatrixXd m(model.dof(), model.dof());
@@ -301,8 +304,8 @@ TEST(MassMatrix, NumericallyPositiveDefiniteForEveryAllowedModeCount) {
     EXPECT_TRUE(ok) << "M is not numerically positive definite";
     if (!ok && first_failure < 0) first_failure = n;
   }
-  std::printf("  first N with a numerically indefinite M: %d (kMaxModes = %d)\n", first_failure,
-              kMaxModes);
+  std::printf("  first N with a numerically indefinite M: %d (kMaxSineModes = %d, kMaxModes = %d)\n",
+              first_failure, kMaxSineModes, kMaxModes);
 }
 
 // ---- 2. Potential energies ---------------------------------------------------------------------

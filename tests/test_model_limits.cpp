@@ -583,7 +583,10 @@ double bar_root(double mass_ratio, int n) {
   return x;
 }
 
+// Both bases: the sines up to their N = 8 limit, the orthonormal basis (the same subspaces, so the
+// same Ritz values) up to N = 16, where its frequencies must agree with the sines' for N <= 8.
 TEST(AxialVibration, ManyModesConvergeToTheFixedMassBarFromAbove) {
+  for (RitzBasisKind kind : {RitzBasisKind::kSine, RitzBasisKind::kOrthonormal})
   for (double mass_ratio : {0.1, 0.5, 1.0}) {
     const double l = 4.0, m2 = 50.0;
     CraneParams base = section_34(1);
@@ -593,17 +596,34 @@ TEST(AxialVibration, ManyModesConvergeToTheFixedMassBarFromAbove) {
     const double c = std::sqrt(base.cable_youngs_modulus / base.cable_density);
     std::vector<double> exact;
     for (int k = 1; k <= 3; ++k) exact.push_back(bar_root(mass_ratio, k) / l * c);
-    SCOPED_TRACE("rho A l / m2 = " + std::to_string(mass_ratio));
+    const bool sine = kind == RitzBasisKind::kSine;
+    SCOPED_TRACE("rho A l / m2 = " + std::to_string(mass_ratio) + ", basis " +
+                 std::string(to_string(kind)));
     std::vector<double> previous(3, std::numeric_limits<double>::infinity());
-    for (int n : {1, 2, 3, 4, 6, 8}) {
+    const std::vector<int> mode_counts =
+        sine ? std::vector<int>{1, 2, 3, 4, 6, 8} : std::vector<int>{1, 2, 3, 4, 6, 8, 12, 16};
+    for (int n : mode_counts) {
       CraneParams p = base;
       p.modes = n;
+      p.basis = kind;
       const CraneModel model(p);
       const AxialPencil ap = axial_pencil(model, phi);
       ASSERT_NEAR(ap.l, l, 1e-12);
       expect_linearisation_is_k(ap);
       const Eigen::VectorXd w = frequencies(ap.m_ee, ap.k_ee);
-      std::printf("  [bar] mu %.1f N %d:", mass_ratio, n);
+      if (!sine && n <= kMaxSineModes) {
+        CraneParams ps = p;
+        ps.basis = RitzBasisKind::kSine;
+        const CraneModel sines(ps);
+        const AxialPencil as = axial_pencil(sines, phi);
+        const Eigen::VectorXd ws = frequencies(as.m_ee, as.k_ee);
+        for (int k = 0; k < std::min(n, 3); ++k) {
+          EXPECT_NEAR(w(k), ws(k), 2.0 * eigen_error_bound(as.m_ee, as.k_ee, ws(k)) * ws(k))
+              << "mode " << k + 1 << " N = " << n << ": the bases span the same subspace";
+        }
+      }
+      std::printf("  [bar] %-11s mu %.1f N %2d:", std::string(to_string(kind)).c_str(), mass_ratio,
+                  n);
       for (int k = 0; k < std::min(n, 3); ++k) {
         const double err = (w(k) - exact[k]) / exact[k];
         const double bound = eigen_error_bound(ap.m_ee, ap.k_ee, w(k));
@@ -617,7 +637,7 @@ TEST(AxialVibration, ManyModesConvergeToTheFixedMassBarFromAbove) {
         previous[k] = std::abs(err);
       }
       std::printf("\n");
-      if (n == 8) {
+      if (n >= 8) {
         for (int k = 0; k < 3; ++k)
           EXPECT_LE(previous[k], kFrequencyConvergedRelTol) << "mode " << k + 1;
       }

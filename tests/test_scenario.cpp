@@ -78,6 +78,14 @@ std::vector<KeyCase> all_key_cases() {
                "9 is out of range"});
   c.push_back({"[plant]", "modes", "1", [](const Scenario& s) { return s.plant.modes == 1; }, "-1",
                "-1 is out of range"});
+  c.push_back({"[plant]", "modes", "16", [](const Scenario& s) { return s.plant.modes == 16; },
+               "17", "17 is out of range", "basis = \"orthonormal\""});
+  c.push_back({"[plant]", "basis", "\"orthonormal\"",
+               [](const Scenario& s) { return s.plant.basis == RitzBasisKind::kOrthonormal; },
+               "\"legendre\"", "\"legendre\" is not one of: sine, orthonormal"});
+  c.push_back({"[plant]", "basis", "\"sine\"",
+               [](const Scenario& s) { return s.plant.basis == RitzBasisKind::kSine; }, "1",
+               "1: expected a string"});
   c.push_back({"[plant]", "cable_damping", "[[1, 0.5], [0.5, 2]]",
                [](const Scenario& s) {
                  return s.plant.cable_damping.rows() == 2 && s.plant.cable_damping(0, 1) == 0.5 &&

@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 
+#include "cranelab/ritz_basis.h"
+
 namespace cranelab {
 
 struct CraneParams {
@@ -24,7 +26,12 @@ struct CraneParams {
   double nominal_length = 5.0;          // L [m]: free cable length at phi = 0 (all cable unwound)
   double gravity = 9.81;                // g [m/s^2]
   double sway_damping = 1e-12;          // c_theta [N m s/rad], >= 0
-  int modes = 2;                        // N, number of axial Ritz modes, 0..kMaxModes
+  int modes = 2;                        // N, number of axial Ritz modes (limits: see basis)
+
+  // The Ritz basis of the axial displacement (ritz_basis.h): the thesis' sines (2.1), N <=
+  // kMaxSineModes, or the orthonormalised sines, N <= kMaxModes: the same subspace in
+  // well-conditioned coordinates q_e.
+  RitzBasisKind basis = RitzBasisKind::kSine;
 
   // D_ee [N s/m], N x N. Empty means zero unless cable_damping_ratio is set.
   Eigen::MatrixXd cable_damping;
@@ -46,9 +53,16 @@ struct CraneParams {
 };
 
 // The sines of (2.1) on [0, 1] grow nearly linearly dependent with N (cond(Lambda_22) ~ 1.8e9 at
-// N = 8, 1.4e15 at N = 12), and M stops being numerically positive definite from N = 10
+// N = 8, 1.3e15 at N = 12), and M stops being numerically positive definite from N = 10
 // (tests/test_lagrangian.cpp). Eight modes already converge the axial frequencies to ~1e-11.
-inline constexpr int kMaxModes = 8;
+inline constexpr int kMaxSineModes = 8;
+// The orthonormal basis is computed in quadruple precision, which keeps ~2e-13 of the matrices at
+// N = 16 (cond(Lambda_22) = 1.1e21) and would keep 2e-7 at N = 20 (ritz_basis.h).
+inline constexpr int kMaxModes = 16;
+
+// "sine", "orthonormal"; throws std::invalid_argument naming the allowed values otherwise.
+RitzBasisKind parse_ritz_basis_kind(std::string_view name);
+std::string_view to_string(RitzBasisKind kind);
 
 // A scalar plant field: scenario key, unit, valid range, and where it lives in CraneParams.
 struct ScalarField {

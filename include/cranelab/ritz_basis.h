@@ -16,19 +16,39 @@
 //   Lambda_22 = 1/l int_0^l Psi^T Psi dx_hat  = int_0^1 psi^T psi dxi              (N x N, sym)
 //   Lambda_33 = l int_0^l Psi'^T Psi' dx_hat  = int_0^1 psi'^T psi' dxi            (N x N, sym)
 //   Psi_l     = Psi(l, l) = [1 0 -1 0 1 ...]                                       (1 x N)
+//
+// The sines grow nearly linearly dependent with N (cond Lambda_22 = 1.8e9 at N = 8, 1.3e15 at
+// N = 12, 1.1e21 at N = 16): each family, odd k and even k, is complete on [0, 1] by itself. The
+// orthonormal basis spans the same Ritz subspace (so the same dynamics, in other coordinates):
+//   psi~(xi) = psi(xi) T,  T upper triangular with positive diagonal,  T' Lambda_22 T = I,
+// the Gram-Schmidt orthonormalisation of the sines in the order k = 1..N (so the first m
+// functions are those of N = m, and Lambda~(m) is the leading block of Lambda~(N)). T and every
+// Lambda~ = T' Lambda T are computed in quadruple precision (GCC's __float128) from the sines'
+// matrices, themselves by Gauss-Legendre in quadruple precision, then rounded: at N = 16 the
+// cancellation costs cond(Lambda_22) x 2e-34 ~ 2e-13 of the result. Matrices are cached per N.
 #pragma once
+
+#include <memory>
 
 #include <Eigen/Core>
 
 namespace cranelab {
 
+enum class RitzBasisKind {
+  kSine,         // thesis (2.1), N <= kMaxSineModes
+  kOrthonormal,  // the same subspace, orthonormal in L2(0, 1), N <= kMaxModes
+};
+
 class RitzBasis {
  public:
-  explicit RitzBasis(int modes);
+  explicit RitzBasis(int modes, RitzBasisKind kind = RitzBasisKind::kSine);
 
   int modes() const { return modes_; }
+  RitzBasisKind kind() const { return kind_; }
 
-  // psi_k(xi) = sin(k pi xi / 2) and its xi-derivative, for xi in [0, 1].
+  // The basis functions at xi in [0, 1] and their xi-derivatives: psi_k(xi) = sin(k pi xi / 2)
+  // for the sines; psi(xi) T for the orthonormal basis (evaluated in quadruple precision, ~20 us
+  // per call at N = 16: for checks and plots, not for inner loops).
   void shape(double xi, Eigen::Ref<Eigen::RowVectorXd> psi) const;
   void shape_derivative(double xi, Eigen::Ref<Eigen::RowVectorXd> dpsi) const;
 
@@ -42,8 +62,12 @@ class RitzBasis {
   const Eigen::RowVectorXd& psi_tip() const { return psi_tip_; }      // Psi_l
   const Eigen::RowVectorXd& dpsi_root() const { return dpsi_root_; }  // psi'(0) = k pi / 2
 
+  struct Orthonormalisation;  // T in quadruple precision (ritz_basis.cpp)
+
  private:
   int modes_;
+  RitzBasisKind kind_;
+  std::shared_ptr<const Orthonormalisation> transform_;  // null for the sines
   Eigen::RowVectorXd lambda1_, lambda2_, lambda21_, psi_tip_, dpsi_root_;
   Eigen::MatrixXd lambda11_, lambda12_, lambda22_, lambda33_;
 };

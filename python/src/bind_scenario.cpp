@@ -28,6 +28,7 @@ py::dict plant_dict(const CraneParams& p) {
   py::dict d;
   for (const ScalarField& f : plant_scalar_fields()) d[py::str(std::string(f.key))] = p.*f.member;
   d["modes"] = p.modes;
+  d["basis"] = std::string(to_string(p.basis));
   if (p.cable_damping.size() > 0) {
     py::list rows;
     for (Eigen::Index i = 0; i < p.cable_damping.rows(); ++i) {
@@ -46,7 +47,7 @@ py::dict plant_dict(const CraneParams& p) {
 bool same_params(const CraneParams& a, const CraneParams& b) {
   for (const ScalarField& f : plant_scalar_fields())
     if (a.*f.member != b.*f.member) return false;
-  return a.modes == b.modes && a.cable_damping == b.cable_damping &&
+  return a.modes == b.modes && a.basis == b.basis && a.cable_damping == b.cable_damping &&
          a.cable_damping_ratio == b.cable_damping_ratio && a.cable_damping_length == b.cable_damping_length &&
          a.allow_indefinite_damping == b.allow_indefinite_damping;
 }
@@ -202,6 +203,10 @@ void bind_scenario(py::module_& m) {
         [member](CraneParams& p, double v) { p.*member = v; }, text.c_str());
   }
   params.def_readwrite("modes", &CraneParams::modes, doc::CraneParams_modes)
+      .def_property(
+          "basis", [](const CraneParams& p) { return std::string(to_string(p.basis)); },
+          [](CraneParams& p, const std::string& name) { p.basis = parse_ritz_basis_kind(name); },
+          with_note(doc::CraneParams_basis, "Python: the string \"sine\" or \"orthonormal\".").c_str())
       .def_property(
           "cable_damping", [](const CraneParams& p) { return p.cable_damping; },
           [](CraneParams& p, const Array& a) {

@@ -19,7 +19,7 @@ MassivePayload::MassivePayload(const CraneParams& design) {
   g_ = design.gravity;
   mu_ = design.cable_mass_per_length();
   ea_ = design.cable_youngs_modulus * design.cable_area();
-  const RitzBasis basis(design.modes);
+  const RitzBasis basis(design.modes, design.basis);
   lambda1_ = basis.lambda1();
   lambda2_ = basis.lambda2();
   lambda11_ = basis.lambda11();

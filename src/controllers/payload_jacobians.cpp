@@ -30,7 +30,7 @@ Eigen::Matrix2d rigid_jacobian_inverse(double winch_radius, double theta) {
 PayloadJacobians::PayloadJacobians(const CraneParams& params)
     : radius_(params.winch_radius), length_(params.nominal_length) {
   params.validate();
-  psi_tip_ = RitzBasis(params.modes).psi_tip();
+  psi_tip_ = RitzBasis(params.modes, params.basis).psi_tip();
 }
 
 double PayloadJacobians::tip_stretch(const VectorRef& q) const {

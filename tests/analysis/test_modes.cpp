@@ -88,7 +88,7 @@ TEST(Modes, AxialFrequenciesConvergeToTheContinuumBar) {
     const double l = 5.0;
     const std::vector<double> exact = axial_continuum_frequencies(p, l, 3);
     std::vector<double> err1;
-    for (int n = 1; n <= kMaxModes; ++n) {
+    for (int n = 1; n <= kMaxSineModes; ++n) {  // the orthonormal basis: test_model_limits
       p.modes = n;
       const std::vector<double> w = axial_frequencies(modes_at(p, l, BC::kClamped, BC::kClamped), 0);
       ASSERT_EQ(static_cast<int>(w.size()), n);
@@ -105,7 +105,7 @@ TEST(Modes, AxialFrequenciesConvergeToTheContinuumBar) {
     std::printf("m2 %g: mean error ratio per added mode (N = 1..5) %.3e\n", m2, ratio);
     EXPECT_LT(ratio, 0.06);
     for (int k = 1; k < 5; ++k) EXPECT_LT(err1[k], 0.1 * err1[k - 1]);
-    for (int k = 5; k < kMaxModes; ++k) EXPECT_LT(err1[k], 1e-7);  // at the floor
+    for (int k = 5; k < kMaxSineModes; ++k) EXPECT_LT(err1[k], 1e-7);  // at the floor
   }
 }
 

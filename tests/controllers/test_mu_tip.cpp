@@ -16,6 +16,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -534,8 +535,11 @@ TEST(Pd, EachFeedforwardMatchesAnIndependentEvaluation) {
 // ---------------------------------------------------------------------------------------------
 
 TEST(MuTip, EvaluateDoesNotAllocate) {
-  for (int n : {0, 2, kMaxModes}) {
-    const CraneParams p = section_34(n);
+  for (const auto& [n, basis] : {std::pair{0, RitzBasisKind::kSine}, std::pair{2, RitzBasisKind::kSine},
+                                 std::pair{kMaxSineModes, RitzBasisKind::kSine},
+                                 std::pair{kMaxModes, RitzBasisKind::kOrthonormal}}) {
+    CraneParams p = section_34(n);
+    p.basis = basis;
     const CraneModel model(p);
     std::mt19937 rng(test_seed(4));
     const State s = random_state(rng, model);
