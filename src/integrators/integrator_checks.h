@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -47,6 +48,19 @@ inline void require_forward(std::string_view integrator, double t_stop, double t
                                 ": step(t_stop = " + format_number(t_stop) +
                                 ") is not finite or is behind time() = " + format_number(t));
   }
+}
+
+// The start of every adaptive step(): the argument checks (which throw), then the outcomes that
+// need no attempt. Returns the status step() returns, or nullopt when a step is to be attempted.
+inline std::optional<StepStatus> before_step(std::string_view integrator, bool initialized,
+                                             double t_stop, double t, long steps, long max_steps,
+                                             bool start_finite) {
+  require_initialized(integrator, initialized);
+  require_forward(integrator, t_stop, t);
+  if (t_stop == t) return StepStatus::kOk;
+  if (steps >= max_steps) return StepStatus::kTooManySteps;
+  if (!start_finite) return StepStatus::kNonFinite;
+  return std::nullopt;
 }
 
 // Roundoff slack when testing that t lies in the last step [t0, t1]: callers compute t as

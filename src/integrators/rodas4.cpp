@@ -138,11 +138,11 @@ double Rodas4Integrator::attempt(double h, double t_new) {
 }
 
 StepStatus Rodas4Integrator::step(double t_stop) {
-  integrator_checks::require_initialized(name(), system_ != nullptr);
-  integrator_checks::require_forward(name(), t_stop, t_);
-  if (t_stop == t_) return StepStatus::kOk;
-  if (steps_since_initialize_ >= options_.max_steps) return StepStatus::kTooManySteps;
-  if (!start_finite_) return StepStatus::kNonFinite;
+  if (const auto done = integrator_checks::before_step(name(), system_ != nullptr, t_stop, t_,
+                                                      steps_since_initialize_, options_.max_steps,
+                                                      start_finite_)) {
+    return *done;
+  }
 
   if (h_ == 0.0) {
     h_ = options_.initial_step > 0.0
