@@ -39,6 +39,18 @@ class HarmonicOscillator final : public OdeSystem {
   double omega_;
 };
 
+// theta'' = -(g / L) sin(theta): nonlinear, no elementary closed form.
+class Pendulum final : public OdeSystem {
+ public:
+  int dimension() const override { return 2; }
+  void derivatives(double, const Eigen::Ref<const VectorXd>& x,
+                   Eigen::Ref<VectorXd> xdot) override {
+    xdot[0] = x[1];
+    xdot[1] = -kGravityOverLength * std::sin(x[0]);
+  }
+  static constexpr double kGravityOverLength = 9.81;  // [1/s^2], L = 1 m
+};
+
 // x' = x^2, x(0) = 1: x = 1 / (1 - t) blows up at t = 1.
 class QuadraticBlowUp final : public OdeSystem {
  public:

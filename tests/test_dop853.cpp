@@ -297,15 +297,7 @@ TEST(Dop853, FailedStepKeepsTheLastAcceptedDenseOutput) {
 // What the method is for: at tight tolerances it needs far fewer evaluations than DOPRI5 for the
 // same accuracy (nonlinear pendulum, 10 periods, rtol 1e-10).
 TEST(Dop853, TightToleranceTakesFewerEvaluationsThanDopri5) {
-  class Pendulum final : public OdeSystem {
-   public:
-    int dimension() const override { return 2; }
-    void derivatives(double, const Eigen::Ref<const VectorXd>& x,
-                     Eigen::Ref<VectorXd> xdot) override {
-      xdot[0] = x[1];
-      xdot[1] = -9.81 * std::sin(x[0]);
-    }
-  } system;
+  test_systems::Pendulum system;
   const VectorXd x0 = Eigen::Vector2d(1.0, 0.0);
   constexpr double kEnd = 20.0;
   IntegratorOptions reference_options;

@@ -92,18 +92,6 @@ class StiffLinear final : public OdeSystem {
   }
 };
 
-// theta'' = -(g / L) sin(theta): nonlinear, no elementary closed form.
-class Pendulum final : public OdeSystem {
- public:
-  int dimension() const override { return 2; }
-  void derivatives(double, const Eigen::Ref<const VectorXd>& x,
-                   Eigen::Ref<VectorXd> xdot) override {
-    xdot[0] = x[1];
-    xdot[1] = -kGravityOverLength * std::sin(x[0]);
-  }
-  static constexpr double kGravityOverLength = 9.81;  // [1/s^2], L = 1 m
-};
-
 // x' = t^p: quadrature of a monomial.
 class Monomial final : public OdeSystem {
  public:

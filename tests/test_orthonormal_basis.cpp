@@ -257,6 +257,23 @@ TEST(OrthonormalBasis, IsWellConditionedWhereTheSinesAreNot) {
   EXPECT_GT(es.eigenvalues().maxCoeff() / es.eigenvalues().minCoeff(), 1e12);
 }
 
+// A free run from q at rest (the trolley free, the winch at the holding torque of the hanging
+// equilibrium at phi = 10 rad), sampled every 0.01 s.
+SimulationResult held_run(const CraneModel& model, const VectorXd& q, IntegratorKind kind,
+                          double duration, double rtol, double atol) {
+  OpenLoopInput input;
+  SignalTerm hold;
+  hold.value = model.hanging_equilibrium(10.0).holding_torque;
+  input.tau.terms.push_back(hold);
+  SimulationOptions o;
+  o.integrator = kind;
+  o.duration = duration;
+  o.output_interval = 0.01;
+  o.integrator_options.rtol = rtol;
+  o.integrator_options.atol = atol;
+  return Simulator(model, input, o).run(q, VectorXd::Zero(model.dof()));
+}
+
 // A run on 12 orthonormal modes, undamped, with the winch at the holding torque: T + V - W_in is
 // constant to the integration tolerance (the model's power balance with the new matrices).
 TEST(OrthonormalBasis, TwelveModeRunConservesEnergy) {
@@ -266,20 +283,10 @@ TEST(OrthonormalBasis, TwelveModeRunConservesEnergy) {
   p.cable_youngs_modulus = 2e8;  // a soft cable: modes 10x slower, 10x fewer steps
   const CraneModel model(p);
   const HangingEquilibrium eq = model.hanging_equilibrium(10.0);
-  VectorXd q = eq.q, qd = VectorXd::Zero(model.dof());
+  VectorXd q = eq.q;
   q(2) = 0.1;
   q.tail(12) *= 1.05;  // 5 % over the static stretch: every axial mode rings
-  OpenLoopInput input;
-  SignalTerm hold;
-  hold.value = eq.holding_torque;
-  input.tau.terms.push_back(hold);
-  SimulationOptions o;
-  o.integrator = IntegratorKind::kDop853;
-  o.duration = 2.0;
-  o.output_interval = 0.01;
-  o.integrator_options.rtol = 1e-12;
-  o.integrator_options.atol = 1e-14;
-  const SimulationResult r = Simulator(model, input, o).run(q, qd);
+  const SimulationResult r = held_run(model, q, IntegratorKind::kDop853, 2.0, 1e-12, 1e-14);
   ASSERT_EQ(r.status, SimulationStatus::kFinished) << r.reason;
   const TimeSeries& ts = r.series;
   const int ce = ts.column("energy"), cw = ts.column("work_in"), ck = ts.column("kinetic_energy");
@@ -309,17 +316,7 @@ TEST(OrthonormalBasis, RunMatchesTheSinesInFewerSteps) {
     const HangingEquilibrium eq = model.hanging_equilibrium(10.0);
     VectorXd q = eq.q;
     q(2) = 0.1;
-    OpenLoopInput input;
-    SignalTerm hold;
-    hold.value = eq.holding_torque;
-    input.tau.terms.push_back(hold);
-    SimulationOptions o;
-    o.integrator = IntegratorKind::kRodas4;
-    o.duration = 0.3;
-    o.output_interval = 0.01;
-    o.integrator_options.rtol = 1e-8;
-    o.integrator_options.atol = 1e-10;
-    runs[b] = Simulator(model, input, o).run(q, VectorXd::Zero(model.dof()));
+    runs[b] = held_run(model, q, IntegratorKind::kRodas4, 0.3, 1e-8, 1e-10);
     ASSERT_EQ(runs[b].status, SimulationStatus::kFinished) << runs[b].reason;
   }
   const TimeSeries &a = runs[0].series, &b = runs[1].series;
