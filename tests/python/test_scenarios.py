@@ -166,6 +166,12 @@ BAD = [
     ("[plant]\nmodes = 0\n",
      {"plant": {"modes": 0}},
      "simulation.duration is required"),
+    ("[plant]\nmodes = 12\n[simulation]\nduration = 1.0\n",
+     {"plant": {"modes": 12}, "simulation": {"duration": 1.0}},
+     'plant.modes = 12 is out of range for plant.basis = "sine"; allowed: integer 0..8'),
+    ("[plant]\nbasis = \"legendre\"\n[simulation]\nduration = 1.0\n",
+     {"plant": {"basis": "legendre"}, "simulation": {"duration": 1.0}},
+     'plant.basis = "legendre" is not one of: sine, orthonormal'),
     ("[initial]\ntype = \"state\"\nq = [0, 1]\n[simulation]\nduration = 1.0\n",
      {"initial": {"type": "state", "q": [0, 1]}, "simulation": {"duration": 1.0}},
      "initial.q = [0, 1]: found 2 entries; required: 5"),
@@ -227,6 +233,25 @@ def test_unconvertible_python_values():
 
 
 # ---- CraneParams ------------------------------------------------------------------------------------
+
+def test_orthonormal_basis_from_dict_and_as_attribute():
+    p = cranelab.CraneParams({"modes": 12, "basis": "orthonormal"})
+    assert p.basis == "orthonormal" and p.modes == 12
+    assert cranelab.CraneParams(p.to_dict()) == p
+    m = cranelab.CraneModel(p)
+    assert m.dof == 15
+    # The orthonormal basis' mass matrix of the cable is rho A l I + m2 Psi_l' Psi_l: check its
+    # cable block against that (Lambda_22 = I) at the hanging equilibrium.
+    eq = m.hanging_equilibrium(10.0)
+    mm = m.mass_matrix(eq.q)
+    l = p.nominal_length - p.winch_radius * 10.0
+    mee = mm[3:, 3:] - m.mass_per_length * l * np.eye(12)
+    assert np.linalg.matrix_rank(mee, tol=1e-9 * p.payload_mass) == 1  # the payload's rank-one part
+    q = cranelab.CraneParams()
+    assert q.basis == "sine"  # the thesis' basis is the default
+    with pytest.raises(ValueError, match='plant.basis = "legendre" is not one of: sine, orthonormal'):
+        q.basis = "legendre"
+
 
 def test_crane_params_from_dict_and_back():
     p = cranelab.CraneParams({"modes": 2, "payload_mass": 250, "cable_damping": [[1.0, 0.0], [0.0, 2.0]]})
