@@ -55,14 +55,15 @@ echo
 
 echo "# 3. SciPy reference (scipy_reference.py, median of up to $PY_REPEATS)"
 echo
-# RK45 is Dormand-Prince 5(4) like cranelab's dopri5; BDF and LSODA are the implicit/switching
-# methods to set against cvode. LSODA is left out on held_n2, where it takes as long as BDF and
-# tells nothing more (both about 3e5 RHS evaluations).
+# RK45 is Dormand-Prince 5(4) like cranelab's dopri5, DOP853 Dormand-Prince 8(5,3) like its
+# dop853; BDF and LSODA are the implicit/switching methods to set against cvode. LSODA and DOP853
+# are left out on held_n2, where LSODA takes as long as BDF and tells nothing more (both about 3e5
+# RHS evaluations) and DOP853 is held by the stiff axial mode like RK45 (2e5 evaluations, ~30 s).
 : > "$OUT/scipy.jsonl"
 for scenario in "${SCENARIOS[@]}"; do
   case "$(basename "$scenario")" in
     held_n2.toml) methods=RK45,BDF ;;
-    *) methods=RK45,LSODA,BDF ;;
+    *) methods=RK45,DOP853,LSODA,BDF ;;
   esac
   "$PYTHON" "$ROOT/bench/scipy_reference.py" --repeats "$PY_REPEATS" --methods "$methods" \
     --reference-dir "$OUT" --cli "$BUILD/cranelab" --json "$OUT/scipy.part.jsonl" "$scenario" \
@@ -94,7 +95,8 @@ print("| scenario | cranelab | wall [ms] | SciPy | wall [ms] | ratio cranelab/Sc
       "| final payload difference [m] |")
 print("|---|---|---:|---|---:|---:|---:|---:|")
 for s in scenarios:
-    for integrator, methods in (("dopri5", ("RK45", "LSODA")), ("cvode", ("BDF", "LSODA"))):
+    for integrator, methods in (("dopri5", ("RK45", "LSODA")), ("dop853", ("DOP853",)),
+                                ("cvode", ("BDF", "LSODA"))):
         c = sampled(s, integrator)
         for m in methods:
             p = next((r for (ss, mm, _), r in scipy.items() if ss == s and mm == m and r["rtol"] > 1e-11), None)
