@@ -301,15 +301,7 @@ StepStatus ArkodeDirkIntegrator::step(double t_stop) {
 
 void ArkodeDirkIntegrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
   assert(x.size() == x_.size());
-  if (!integrator_checks::within_step(t, t_previous_, t_)) {
-    x.setConstant(
-        std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
-    return;
-  }
-  if (!has_step_) {
-    x = x_;
-    return;
-  }
+  if (integrator_checks::interpolate_without_step(t, t_previous_, t_, has_step_, x_, x)) return;
   N_VSetArrayPointer(x.data(), dense_);  // no copy: ARKODE writes straight into the caller's buffer
   if (ARKStepGetDky(arkode_, t, 0, dense_) != ARK_SUCCESS) {
     x.setConstant(std::numeric_limits<double>::quiet_NaN());

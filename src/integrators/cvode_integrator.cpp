@@ -174,15 +174,7 @@ StepStatus CvodeIntegrator::step(double t_stop) {
 
 void CvodeIntegrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
   assert(x.size() == x_.size());
-  if (!integrator_checks::within_step(t, t_previous_, t_)) {
-    x.setConstant(
-        std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
-    return;
-  }
-  if (!has_step_) {
-    x = x_;
-    return;
-  }
+  if (integrator_checks::interpolate_without_step(t, t_previous_, t_, has_step_, x_, x)) return;
   N_VSetArrayPointer(x.data(), dense_);  // no copy: CVODE writes straight into the caller's buffer
   if (CVodeGetDky(cvode_, t, 0, dense_) != CV_SUCCESS) {
     x.setConstant(std::numeric_limits<double>::quiet_NaN());

@@ -195,15 +195,7 @@ void Dop853Integrator::build_dense_output() const {
 
 void Dop853Integrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
   assert(x.size() == x_.size());
-  if (!integrator_checks::within_step(t, t_previous_, t_)) {
-    x.setConstant(
-        std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
-    return;
-  }
-  if (!has_step_) {
-    x = x_;
-    return;
-  }
+  if (integrator_checks::interpolate_without_step(t, t_previous_, t_, has_step_, x_, x)) return;
   if (!dense_ready_) build_dense_output();
   const double s = (t - t_previous_) / (t_ - t_previous_);
   const double r = 1.0 - s;

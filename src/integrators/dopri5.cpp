@@ -174,15 +174,7 @@ StepStatus Dopri5Integrator::step(double t_stop) {
 
 void Dopri5Integrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
   assert(x.size() == x_.size());
-  if (!integrator_checks::within_step(t, t_previous_, t_)) {
-    x.setConstant(
-        std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
-    return;
-  }
-  if (!has_step_) {
-    x = x_;
-    return;
-  }
+  if (integrator_checks::interpolate_without_step(t, t_previous_, t_, has_step_, x_, x)) return;
   const double s = (t - t_previous_) / (t_ - t_previous_);
   const double r = 1.0 - s;
   x = dense0_ + s * (dense1_ + r * (dense2_ + s * (dense3_ + r * dense4_)));

@@ -72,6 +72,22 @@ inline bool within_step(double t, double t0, double t1) {
   return t >= t0 - fuzz && t <= t1 + fuzz;
 }
 
+// The cases every interpolate() answers without its dense output: a t outside the last step
+// [t0, t1] gives NaN (misuse made visible), and before any step the state itself. Returns true
+// when it has written x.
+inline bool interpolate_without_step(double t, double t0, double t1, bool has_step,
+                                     const Eigen::VectorXd& state, Eigen::Ref<Eigen::VectorXd> x) {
+  if (!within_step(t, t0, t1)) {
+    x.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return true;
+  }
+  if (!has_step) {
+    x = state;
+    return true;
+  }
+  return false;
+}
+
 // Where an adaptive step of proposed size h from t goes: t + h, or exactly t_stop when the step
 // comes within 1 % of it (Hairer stretches the last step rather than leave a sliver before
 // t_stop; against max_step only round-off is allowed).

@@ -94,15 +94,7 @@ StepStatus Rk4Integrator::step(double t_stop) {
 
 void Rk4Integrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
   assert(x.size() == x_.size());
-  if (!integrator_checks::within_step(t, t_previous_, t_)) {
-    x.setConstant(
-        std::numeric_limits<double>::quiet_NaN());  // outside the last step: make misuse visible
-    return;
-  }
-  if (!has_step_) {
-    x = x_;
-    return;
-  }
+  if (integrator_checks::interpolate_without_step(t, t_previous_, t_, has_step_, x_, x)) return;
   const double h = t_ - t_previous_;
   integrator_checks::hermite_cubic((t - t_previous_) / h, h, x_previous_, f_previous_, x_, f_, x);
 }
