@@ -5,6 +5,8 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+#include <string>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
@@ -52,15 +54,32 @@ double min_symmetric_eigenvalue(const Eigen::MatrixXd& a) {
 
 std::span<const ScalarField> plant_scalar_fields() { return kScalarFields; }
 
+namespace {
+
+// The one list behind parsing, printing and the error message.
+constexpr std::pair<RitzBasisKind, std::string_view> kBasisNames[] = {
+    {RitzBasisKind::kSine, "sine"},
+    {RitzBasisKind::kOrthonormal, "orthonormal"},
+};
+
+}  // namespace
+
 RitzBasisKind parse_ritz_basis_kind(std::string_view name) {
-  if (name == "sine") return RitzBasisKind::kSine;
-  if (name == "orthonormal") return RitzBasisKind::kOrthonormal;
+  std::string allowed;
+  for (const auto& [kind, text] : kBasisNames) {
+    if (text == name) return kind;
+    allowed += fmt::format("{}{}", allowed.empty() ? "" : ", ", text);
+  }
   throw std::invalid_argument(
-      fmt::format("plant.basis = \"{}\" is not one of: sine, orthonormal", name));
+      fmt::format("plant.basis = \"{}\" is not one of: {}", name, allowed));
 }
 
 std::string_view to_string(RitzBasisKind kind) {
-  return kind == RitzBasisKind::kOrthonormal ? "orthonormal" : "sine";
+  for (const auto& [k, text] : kBasisNames) {
+    if (k == kind) return text;
+  }
+  throw std::invalid_argument(
+      fmt::format("to_string: unknown RitzBasisKind {}", static_cast<int>(kind)));
 }
 
 double CraneParams::cable_area() const { return std::numbers::pi * cable_radius * cable_radius; }

@@ -25,8 +25,6 @@ constexpr double kFactorMax = 1.0 / 0.333;  // h_new >= 0.333 h
 constexpr double kExponent = 1.0 / 8.0;
 // Weight of the 3rd-order estimate in the error norm (dop853.f).
 constexpr double kThirdOrderWeight = 0.01;
-// A non-finite step says nothing about the error: shrink like CVODE after a failed RHS (ETACF).
-constexpr double kNonFiniteShrink = 0.25;
 
 // out = x + h sum_{j < count} a_j k(j), skipping the tableau's zeros.
 template <class StageAt>
@@ -129,18 +127,18 @@ StepStatus Dop853Integrator::step(double t_stop) {
 
     const double error = attempt(h);
     if (!std::isfinite(error)) {
-      ++stats_.rejected_steps;
-      rejected_ = true;
-      h_ = kNonFiniteShrink * h;
-      if (h_ < h_floor) return StepStatus::kNonFinite;
+      if (integrator_checks::reject(integrator_checks::kNonFiniteShrink * h, h_floor, stats_,
+                                    rejected_, h_)) {
+        return StepStatus::kNonFinite;
+      }
       continue;
     }
     const double factor_error = std::pow(error, kExponent);
     if (error > 1.0) {
-      ++stats_.rejected_steps;
-      rejected_ = true;
-      h_ = h / std::min(kFactorMax, factor_error / kSafety);
-      if (h_ < h_floor) return StepStatus::kStepSizeCollapse;
+      if (integrator_checks::reject(h / std::min(kFactorMax, factor_error / kSafety), h_floor,
+                                    stats_, rejected_, h_)) {
+        return StepStatus::kStepSizeCollapse;
+      }
       continue;
     }
 

@@ -36,8 +36,6 @@ constexpr double kMaxFactor = 10.0;  // h_new <= 10 h
 constexpr double kBeta = 0.04;       // PI (Lund) stabilisation
 constexpr double kExponent = 0.2 - kBeta * 0.75;
 constexpr double kMinErrorOld = 1e-4;
-// A non-finite step says nothing about the error: shrink like CVODE after a failed RHS (ETACF).
-constexpr double kNonFiniteShrink = 0.25;
 
 }  // namespace
 
@@ -133,18 +131,18 @@ StepStatus Dopri5Integrator::step(double t_stop) {
 
     const double error = attempt(h, t_new);
     if (!std::isfinite(error)) {
-      ++stats_.rejected_steps;
-      rejected_ = true;
-      h_ = kNonFiniteShrink * h;
-      if (h_ < h_floor) return StepStatus::kNonFinite;
+      if (integrator_checks::reject(integrator_checks::kNonFiniteShrink * h, h_floor, stats_,
+                                    rejected_, h_)) {
+        return StepStatus::kNonFinite;
+      }
       continue;
     }
     const double factor_error = std::pow(error, kExponent);
     if (error > 1.0) {
-      ++stats_.rejected_steps;
-      rejected_ = true;
-      h_ = h / std::min(1.0 / kMinFactor, factor_error / kSafety);
-      if (h_ < h_floor) return StepStatus::kStepSizeCollapse;
+      if (integrator_checks::reject(h / std::min(1.0 / kMinFactor, factor_error / kSafety),
+                                    h_floor, stats_, rejected_, h_)) {
+        return StepStatus::kStepSizeCollapse;
+      }
       continue;
     }
 

@@ -72,6 +72,21 @@ inline bool within_step(double t, double t0, double t1) {
   return t >= t0 - fuzz && t <= t1 + fuzz;
 }
 
+// A non-finite attempt says nothing about the error: the adaptive methods retry with this fraction
+// of the step, as CVODE does after a failed right-hand side (ETACF).
+inline constexpr double kNonFiniteShrink = 0.25;
+
+// A rejected attempt of an adaptive step(): counts it, marks that the next accepted step may not
+// grow, and sets the step to retry with. True when that step falls below h_floor: the caller
+// returns its failure status (kNonFinite or kStepSizeCollapse).
+inline bool reject(double h_retry, double h_floor, IntegratorStats& stats, bool& rejected,
+                   double& h) {
+  ++stats.rejected_steps;
+  rejected = true;
+  h = h_retry;
+  return h < h_floor;
+}
+
 // The cases every interpolate() answers without its dense output: a t outside the last step
 // [t0, t1] gives NaN (misuse made visible), and before any step the state itself. Returns true
 // when it has written x.

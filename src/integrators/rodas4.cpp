@@ -20,7 +20,6 @@ constexpr double kSafety = 0.9;
 constexpr double kFactorMin = 1.0 / 6.0;  // h_new <= 6 h
 constexpr double kFactorMax = 5.0;        // h_new >= 0.2 h
 constexpr double kMinErrorAccepted = 1e-2;
-constexpr double kNonFiniteShrink = 0.25;
 
 double increment(double v) {
   return std::sqrt(std::numeric_limits<double>::epsilon() * std::max(1e-5, std::abs(v)));
@@ -160,19 +159,20 @@ StepStatus Rodas4Integrator::step(double t_stop) {
 
     const double error = attempt(h, t_new);
     if (!std::isfinite(error)) {
-      ++stats_.rejected_steps;
-      rejected_ = true;
-      h_ = kNonFiniteShrink * h;
-      if (h_ < h_floor) return StepStatus::kNonFinite;
+      if (integrator_checks::reject(integrator_checks::kNonFiniteShrink * h, h_floor, stats_,
+                                    rejected_, h_)) {
+        return StepStatus::kNonFinite;
+      }
       continue;
     }
     double factor = std::clamp(std::pow(error, 0.25) / kSafety, kFactorMin, kFactorMax);
     if (error > 1.0) {
-      ++stats_.rejected_steps;
-      h_ = h / factor;
-      if (steps_since_initialize_ == 0) h_ = std::min(h_, 0.1 * h);  // rodas.f: before the first
-      rejected_ = true;
-      if (h_ < h_floor) return StepStatus::kStepSizeCollapse;
+      double h_retry = h / factor;
+      // rodas.f: before the first accepted step a rejection cuts the step tenfold.
+      if (steps_since_initialize_ == 0) h_retry = std::min(h_retry, 0.1 * h);
+      if (integrator_checks::reject(h_retry, h_floor, stats_, rejected_, h_)) {
+        return StepStatus::kStepSizeCollapse;
+      }
       continue;
     }
 
