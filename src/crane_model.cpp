@@ -133,7 +133,7 @@ void CraneModel::nonlinear_forces(const VectorRef& q, const VectorRef& qdot,
 void CraneModel::forward_dynamics(const VectorRef& q, const VectorRef& qdot,
                                   const Eigen::Vector2d& u, Eigen::Ref<VectorXd> qddot,
                                   Workspace&) const {
-  kernel_->forward_dynamics(q.data(), qdot.data(), u.data(), qddot.data());
+  kernel_->forward_dynamics(q.data(), qdot.data(), u.data(), qddot.data(), nullptr);
 }
 
 double CraneModel::kinetic_energy(const VectorRef& q, const VectorRef& qdot, Workspace&) const {
@@ -148,11 +148,15 @@ double CraneModel::elastic_energy(const VectorRef& q) const {
 }
 
 double CraneModel::gravity_energy(const VectorRef& q) const {
+  return gravity_energy_with(q, std::cos(q(coord::kTheta)));
+}
+
+double CraneModel::gravity_energy_with(const VectorRef& q, double c) const {
   const int n = modes();
   const auto qe = q.tail(n);
   const double l = hoist_length(q);
   const double pl = l + basis_.psi_tip().dot(qe);
-  return -params_.gravity * std::cos(q(coord::kTheta)) *
+  return -params_.gravity * c *
          (params_.payload_mass * pl + mu_ * (0.5 * l * l + l * basis_.lambda2().dot(qe)));
 }
 
@@ -171,27 +175,38 @@ double CraneModel::dissipation_power(const VectorRef& qdot) const {
 }
 
 Eigen::Vector2d CraneModel::payload_position(const VectorRef& q) const {
+  return payload_position_with(q, sway_trig(q));
+}
+
+Eigen::Vector2d CraneModel::payload_position_with(const VectorRef& q, SwayTrig sc) const {
   const double pl = hoist_length(q) + basis_.psi_tip().dot(q.tail(modes()));
-  const double th = q(coord::kTheta);
-  return {q(coord::kXa) - std::sin(th) * pl, std::cos(th) * pl};
+  return {q(coord::kXa) - sc.s * pl, sc.c * pl};
 }
 
 Eigen::Vector2d CraneModel::payload_velocity(const VectorRef& q, const VectorRef& qdot) const {
+  return payload_velocity_with(q, qdot, sway_trig(q));
+}
+
+Eigen::Vector2d CraneModel::payload_velocity_with(const VectorRef& q, const VectorRef& qdot,
+                                                  SwayTrig sc) const {
   const int n = modes();
   const double pl = hoist_length(q) + basis_.psi_tip().dot(q.tail(n));
   const double pld = -params_.winch_radius * qdot(coord::kPhi) + basis_.psi_tip().dot(qdot.tail(n));
-  const double th = q(coord::kTheta), thd = qdot(coord::kTheta);
-  const double s = std::sin(th), c = std::cos(th);
+  const double thd = qdot(coord::kTheta), s = sc.s, c = sc.c;
   return {qdot(coord::kXa) - c * thd * pl - s * pld, -s * thd * pl + c * pld};
 }
 
 CableTension CraneModel::tension(const VectorRef& q, const VectorRef& qdot,
                                  const VectorRef& qddot) const {
+  return tension_with(q, qdot, qddot, sway_trig(q));
+}
+
+CableTension CraneModel::tension_with(const VectorRef& q, const VectorRef& qdot,
+                                      const VectorRef& qddot, SwayTrig sc) const {
   const int n = modes();
   const double r = params_.winch_radius, g = params_.gravity;
   const double l = hoist_length(q);
-  const double th = q(coord::kTheta), thd = qdot(coord::kTheta);
-  const double s = std::sin(th), c = std::cos(th);
+  const double thd = qdot(coord::kTheta), s = sc.s, c = sc.c;
   const double pl = l + basis_.psi_tip().dot(q.tail(n));
   const double pldd = -r * qddot(coord::kPhi) + basis_.psi_tip().dot(qddot.tail(n));
   const double xdd = qddot(coord::kXa);
@@ -207,6 +222,17 @@ CableTension CraneModel::tension(const VectorRef& q, const VectorRef& qdot,
               mu_ * (l * (g * c + s * xdd + r * qddot(coord::kPhi)) + 0.5 * l * l * thd * thd);
   }
   return t;
+}
+
+void CraneModel::observe(const VectorRef& q, const VectorRef& qdot, const Eigen::Vector2d& u,
+                         Eigen::Ref<VectorXd> qddot, ModelSnapshot& out) const {
+  kernel_->forward_dynamics(q.data(), qdot.data(), u.data(), qddot.data(), &out.kinetic_energy);
+  const SwayTrig sc = sway_trig(q);
+  out.hoist_length = hoist_length(q);
+  out.payload_position = payload_position_with(q, sc);
+  out.payload_velocity = payload_velocity_with(q, qdot, sc);
+  out.tension = tension_with(q, qdot, qddot, sc);
+  out.potential_energy = elastic_energy(q) + gravity_energy_with(q, sc.c);
 }
 
 HangingEquilibrium CraneModel::hanging_equilibrium(double phi) const {

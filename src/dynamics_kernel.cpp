@@ -250,8 +250,8 @@ class Kernel final : public DynamicsKernel {
     forces(t, q, qd, fv);
     Eigen::Map<VecD>(f, 3 + n_) = fv;
   }
-  void forward_dynamics(const double* q, const double* qdp, const double* u,
-                        double* qdd) const override {
+  void forward_dynamics(const double* q, const double* qdp, const double* u, double* qdd,
+                        double* kinetic) const override {
     Terms t;
     terms(q, t);
     VecD rhs(3 + n_);
@@ -266,6 +266,10 @@ class Kernel final : public DynamicsKernel {
     }
     MatD m(3 + n_, 3 + n_);
     fill_mass(t, m);
+    if (kinetic != nullptr) {  // before the solve overwrites m with its factor
+      const Eigen::Map<const VecD> qd(qdp, 3 + n_);
+      *kinetic = 0.5 * qd.dot(m * qd);
+    }
     Eigen::Map<VecD> out(qdd, 3 + n_);
     bool positive_definite;
     if constexpr (T::kFixed) {

@@ -23,8 +23,9 @@ class DynamicsKernel {
   virtual void mass_matrix_second_rate(const double* q, const double* v, const double* w,
                                        Eigen::Ref<Eigen::MatrixXd> m2) const = 0;
   virtual void nonlinear_forces(const double* q, const double* qd, double* f) const = 0;
-  virtual void forward_dynamics(const double* q, const double* qd, const double* u,
-                                double* qdd) const = 0;
+  // qdd from (2.6); if kinetic is not null, also T = qd' M qd / 2 from the same mass matrix.
+  virtual void forward_dynamics(const double* q, const double* qd, const double* u, double* qdd,
+                                double* kinetic) const = 0;
   virtual double kinetic_energy(const double* q, const double* qd) const = 0;
 };
 

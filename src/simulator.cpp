@@ -238,7 +238,6 @@ class Probe {
         loop_(loop),
         tally_(tally),
         diagnostics_(diagnostics),
-        ws_(model.make_workspace()),
         qdd_(model.dof()),
         zdot_(source.controller_states()),
         min_length_(options.min_hoist_length > 0.0 ? options.min_hoist_length
@@ -261,9 +260,9 @@ class Probe {
     const auto qd = x.segment(d, d);
     const double ti = clock_.input_time(t);
     u_ = source_.evaluate(ti, x, zdot_, out_);
-    model_.forward_dynamics(q, qd, u_, qdd_, ws_);
+    model_.observe(q, qd, u_, qdd_, snapshot_);
     v.finite = qdd_.allFinite() && u_.allFinite();
-    return fill(x, v);
+    return fill(x, snapshot_.tension, v);
   }
 
   // The same from xdot = f(t, x) already evaluated (the integrator's last stage): qddot is its
@@ -275,22 +274,21 @@ class Probe {
     v.finite = x.allFinite() && xdot.allFinite();
     if (!v.finite) return v;
     qdd_ = xdot.segment(d, d);
-    return fill(x, v);
+    return fill(x, model_.tension(x.head(d), x.segment(d, d), qdd_), v);
   }
 
-  // Appends one row; check(t, x) must have been called for this (t, x) just before.
+  // Appends one row; check(t, x) must have been called for this (t, x) just before (its model
+  // snapshot is the row's).
   void record(double t, const VectorXd& x, const Validity& v, TimeSeries& ts) {
     const int d = model_.dof();
-    const auto q = x.head(d);
-    const auto qd = x.segment(d, d);
     auto& out = ts.data;
     out.push_back(t);
     for (int i = 0; i < 2 * d; ++i) out.push_back(x(i));
-    const Eigen::Vector2d p = model_.payload_position(q), pv = model_.payload_velocity(q, qd);
-    out.insert(out.end(), {p(0), p(1), pv(0), pv(1), u_(0), u_(1), v.hoist_length,
-                           v.tension.winch, v.tension.payload});
-    const double kinetic = model_.kinetic_energy(q, qd, ws_);
-    const double potential = model_.potential_energy(q);
+    const ModelSnapshot& m = snapshot_;
+    out.insert(out.end(), {m.payload_position(0), m.payload_position(1), m.payload_velocity(0),
+                           m.payload_velocity(1), u_(0), u_(1), v.hoist_length, v.tension.winch,
+                           v.tension.payload});
+    const double kinetic = m.kinetic_energy, potential = m.potential_energy;
     out.insert(out.end(), {kinetic, potential, kinetic + potential, x(2 * d), x(2 * d + 1)});
     if (loop_ == nullptr) return;
     if (loop_->reference) {
@@ -319,13 +317,12 @@ class Probe {
   }
 
  private:
-  Validity fill(const VectorXd& x, Validity& v) const {
+  Validity fill(const VectorXd& x, const CableTension& tension, Validity& v) const {
     const auto q = x.head(model_.dof());
-    const auto qd = x.segment(model_.dof(), model_.dof());
     v.hoist_length = model_.hoist_length(q);
     v.phi = q(coord::kPhi);
     v.theta = q(coord::kTheta);
-    v.tension = model_.tension(q, qd, qdd_);
+    v.tension = tension;
     v.hoist_margin = v.hoist_length - min_length_;
     v.drum_margin = v.phi;
     v.sway_margin = std::numbers::pi / 2 - std::abs(v.theta);
@@ -343,8 +340,8 @@ class Probe {
   const ClosedLoopOptions* loop_;
   const SampledTally* tally_;
   int diagnostics_;
-  CraneModel::Workspace ws_;
   VectorXd qdd_;
+  ModelSnapshot snapshot_{};
   VectorXd zdot_;
   ControlOutput out_;
   Eigen::Vector2d u_ = Eigen::Vector2d::Zero();

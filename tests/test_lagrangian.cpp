@@ -550,5 +550,57 @@ TEST(RitzBasis, ClosedForms) {
   }
 }
 
+// ---- The simulator's per-sample evaluation ------------------------------------------------------
+
+// CraneModel::observe computes a sample row's quantities from one kernel call and one sin/cos; it
+// must give what the separate functions (each tested above or in test_model_limits against an
+// independent computation) give. The same operations in the same order, so the bound is round-off
+// of a few ulps, not a physics tolerance.
+TEST(Observe, EqualsTheSeparateEvaluations) {
+  const unsigned seed = test_seed() + 5;
+  SCOPED_TRACE("seed " + std::to_string(seed));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uf(-2000.0, 2000.0), ut(-500.0, 500.0);
+  constexpr double kRoundoff = 1e-14;
+  MaxRatio worst{"observe vs separate evaluations (relative)"};
+  for (const Case& c : cases(rng)) {
+    SCOPED_TRACE(c.name);
+    const CraneModel model(c.params);
+    auto ws = model.make_workspace();
+    const int n = model.dof();
+    for (int k = 0; k < kStatesPerCase; ++k) {
+      const auto [q, qd] = reference::random_state(rng, c.params);
+      const Eigen::Vector2d u(uf(rng), ut(rng));
+      Eigen::VectorXd qdd_observe(n), qdd(n);
+      ModelSnapshot snap{};
+      model.observe(q, qd, u, qdd_observe, snap);
+      model.forward_dynamics(q, qd, u, qdd, ws);
+      auto expect_close = [&](double got, double want, double scale, const char* what) {
+        const double err = std::abs(got - want);
+        worst.add(err, scale);
+        EXPECT_LE(err, kRoundoff * scale) << what << ": " << got << " vs " << want;
+      };
+      for (int i = 0; i < n; ++i)
+        expect_close(qdd_observe(i), qdd(i), qdd.cwiseAbs().maxCoeff(), "qddot");
+      const CableTension t = model.tension(q, qd, qdd);
+      const double t_scale = std::abs(t.winch) + std::abs(t.payload);
+      expect_close(snap.tension.winch, t.winch, t_scale, "tension at the winch");
+      expect_close(snap.tension.payload, t.payload, t_scale, "tension at the payload");
+      const Eigen::Vector2d p = model.payload_position(q), v = model.payload_velocity(q, qd);
+      for (int i = 0; i < 2; ++i) {
+        expect_close(snap.payload_position(i), p(i), p.norm(), "payload position");
+        expect_close(snap.payload_velocity(i), v(i), v.norm(), "payload velocity");
+      }
+      const double kinetic = model.kinetic_energy(q, qd, ws);
+      const double potential = model.potential_energy(q);
+      expect_close(snap.kinetic_energy, kinetic, kinetic, "kinetic energy");
+      expect_close(snap.potential_energy, potential,
+                   std::abs(model.gravity_energy(q)) + model.elastic_energy(q), "potential energy");
+      expect_close(snap.hoist_length, model.hoist_length(q), c.params.nominal_length,
+                   "hoist length");
+    }
+  }
+}
+
 }  // namespace
 }  // namespace cranelab

@@ -91,6 +91,7 @@ TEST_P(ModelNoAllocation, EvaluationsDoNotAllocate) {
   MatrixXd m(d, d), md(d, d), k(d, d);
   const Vector2d u(100.0, 600.0);
   double sink = 0.0;  // keeps the calls observable
+  ModelSnapshot snapshot{};
 
   // Each evaluation counted on its own, so a failure names the function.
   struct Call {
@@ -115,13 +116,16 @@ TEST_P(ModelNoAllocation, EvaluationsDoNotAllocate) {
       {"tension", [&] { sink += model.tension(q, qd, qdd).winch; }},
       {"payload_position/velocity",
        [&] { sink += model.payload_position(q)(0) + model.payload_velocity(q, qd)(1); }},
+      {"observe", [&] { model.observe(q, qd, u, qdd, snapshot); }},
   };
   // Required: the four evaluations the dynamics are built from, and what the simulator's
   // right-hand side calls per evaluation (forward_dynamics, input_power, dissipation_power).
-  // The rest run once per output sample (Probe in src/simulator.cpp); reported, not required.
+  // observe runs once per output sample (Probe in src/simulator.cpp) and is required too; the
+  // rest are reported, not required.
   const std::string required[] = {
       "forward_dynamics", "forward_dynamics(segments)", "mass_matrix", "nonlinear_forces",
-      "kinetic_energy",   "kinetic_energy(segments)",   "input_power", "dissipation_power"};
+      "kinetic_energy",   "kinetic_energy(segments)",   "input_power", "dissipation_power",
+      "observe"};
   for (const Call& call : calls) {
     AllocationCount count;
     for (int repeat = 0; repeat < 3; ++repeat) call.run();

@@ -14,6 +14,7 @@
 // The model is stateless: parameters only; evaluations keep their temporaries on the stack.
 #pragma once
 
+#include <cmath>
 #include <memory>
 
 #include <Eigen/Core>
@@ -39,6 +40,17 @@ using VectorRef = Eigen::Ref<const Eigen::VectorXd>;
 struct CableTension {
   double winch;    // [N] at the drum end of the free span (x_hat = 0)
   double payload;  // [N] at the payload (x_hat = l), from the payload's momentum balance
+};
+
+// What a sample row shows at one state and input (CraneModel::observe). Each field equals the
+// function of the same name; observe computes them from one kernel evaluation and one sin/cos.
+struct ModelSnapshot {
+  Eigen::Vector2d payload_position;  // [m]
+  Eigen::Vector2d payload_velocity;  // [m/s]
+  CableTension tension;              // [N]
+  double hoist_length;               // [m]
+  double kinetic_energy;             // [J]
+  double potential_energy;           // [J]
 };
 
 struct HangingEquilibrium {
@@ -106,6 +118,9 @@ class CraneModel {
   Eigen::Vector2d payload_velocity(const VectorRef& q, const VectorRef& qdot) const;  // (2.5)
   // Needs the accelerations (from forward_dynamics) for the payload's momentum balance.
   CableTension tension(const VectorRef& q, const VectorRef& qdot, const VectorRef& qddot) const;
+  // forward_dynamics and everything of ModelSnapshot at once, for the simulator's sample rows.
+  void observe(const VectorRef& q, const VectorRef& qdot, const Eigen::Vector2d& u,
+               Eigen::Ref<Eigen::VectorXd> qddot, ModelSnapshot& out) const;
 
   // Static hanging equilibrium at winch angle phi (theta = 0, trolley at 0).
   HangingEquilibrium hanging_equilibrium(double phi) const;
@@ -122,6 +137,21 @@ class CraneModel {
   double m_total_ = 0.0;  // m1 + mw + m2 + rho_c A L
   std::unique_ptr<detail::DynamicsKernel> kernel_;
   void build_kernel();
+
+  // sin and cos of the sway, computed once by observe for all that needs them.
+  struct SwayTrig {
+    double s, c;
+  };
+  static SwayTrig sway_trig(const VectorRef& q) {
+    const double th = q(coord::kTheta);
+    return {std::sin(th), std::cos(th)};
+  }
+  double gravity_energy_with(const VectorRef& q, double cos_theta) const;
+  Eigen::Vector2d payload_position_with(const VectorRef& q, SwayTrig sc) const;
+  Eigen::Vector2d payload_velocity_with(const VectorRef& q, const VectorRef& qdot,
+                                        SwayTrig sc) const;
+  CableTension tension_with(const VectorRef& q, const VectorRef& qdot, const VectorRef& qddot,
+                            SwayTrig sc) const;
 };
 
 }  // namespace cranelab
