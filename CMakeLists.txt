@@ -10,7 +10,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvode arkode nvecserial sunmatrixdense sunlinsoldense)
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS cvodes arkode nvecserial sunmatrixdense sunlinsoldense)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
@@ -54,7 +54,7 @@ target_compile_options(cranelab PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-unin
 # toml++ is public: cranelab/scenario_table.h builds scenarios from parsed tables.
 target_link_libraries(cranelab
   PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus
-  PRIVATE SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
+  PRIVATE SUNDIALS::cvodes SUNDIALS::arkode SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense
           fmt::fmt Threads::Threads quadmath)
 if(CRANELAB_EIGEN_NAN_INIT)
   target_compile_definitions(cranelab PUBLIC EIGEN_INITIALIZE_MATRICES_BY_NAN)

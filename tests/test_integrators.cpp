@@ -680,6 +680,87 @@ TEST(IntegratorComparison, StiffSystemCvodeTakesFarFewerSteps) {
   EXPECT_LT(max_abs_error(cvode.x, exact), kCvodeGlobalErrorFactor * scale);
 }
 
+// x' = -k (x - cos t) - sin t (x = cos t from x(0) = 1, stiff for k = 1e3) and nq quadratures
+// y_j' = c_j x (y_j = c_j sin t) that may be declared as such (OdeSystem::is_quadrature).
+class StiffWithQuadratures final : public OdeSystem {
+ public:
+  StiffWithQuadratures(int quadratures, bool declare) : nq_(quadratures), declare_(declare) {}
+  int dimension() const override { return 1 + nq_; }
+  bool is_quadrature(int i) const override { return declare_ && i > 0; }
+  void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
+                   Eigen::Ref<VectorXd> xdot) override {
+    ++evaluations;
+    xdot[0] = -kStiffness * (x[0] - std::cos(t)) - std::sin(t);
+    for (int j = 1; j <= nq_; ++j) xdot[j] = weight(j) * x[0];
+  }
+  VectorXd exact(double t) const {
+    VectorXd x(1 + nq_);
+    x[0] = std::cos(t);
+    for (int j = 1; j <= nq_; ++j) x[j] = weight(j) * std::sin(t);
+    return x;
+  }
+  static double weight(int j) { return 1.0 + 0.25 * j; }
+  long evaluations = 0;
+
+ private:
+  static constexpr double kStiffness = 1e3;
+  int nq_;
+  bool declare_;
+};
+
+// CVODE integrates declared quadratures with CVODES' quadrature module, outside the Newton system:
+// the same answers (states, quadratures, dense output) as with them in the state, to the same
+// accuracy, and every Jacobian costs one difference quotient instead of 1 + nq.
+TEST(IntegratorComparison, CvodeIntegratesDeclaredQuadraturesOutsideItsNewtonSystem) {
+  constexpr int kQuadratures = 200;
+  constexpr double kEnd = 10.0, kQuadRtol = 1e-8, kQuadAtol = 1e-10;
+  struct Outcome {
+    IntegratorStats stats;
+    long evaluations;
+    double error, dense_error;
+  };
+  auto run = [&](bool declare) {
+    StiffWithQuadratures system(kQuadratures, declare);
+    auto integrator = make_integrator(IntegratorKind::kCvodeBdf, make_options(kQuadRtol, kQuadAtol));
+    integrator->initialize(system, 0.0, system.exact(0.0));
+    VectorXd mid(system.dimension());
+    double dense_error = 0.0;
+    while (integrator->time() < kEnd) {
+      EXPECT_EQ(integrator->step(kEnd), StepStatus::kOk);
+      const double tm = 0.5 * (integrator->previous_time() + integrator->time());
+      integrator->interpolate(tm, mid);
+      dense_error = std::max(dense_error, max_abs_error(mid, system.exact(tm)));
+    }
+    return Outcome{integrator->stats(), system.evaluations,
+                   max_abs_error(integrator->state(), system.exact(kEnd)), dense_error};
+  };
+  const Outcome in_state = run(false), declared = run(true);
+  std::printf(
+      "[ quadrature] cvode, %d quadratures in the state: %ld steps, %ld J, %ld f, error %.2e "
+      "(dense %.2e); declared: %ld steps, %ld J, %ld f, error %.2e (dense %.2e)\n",
+      kQuadratures, in_state.stats.steps, in_state.stats.jacobian_evaluations,
+      in_state.evaluations, in_state.error, in_state.dense_error, declared.stats.steps,
+      declared.stats.jacobian_evaluations, declared.evaluations, declared.error,
+      declared.dense_error);
+  // Every system call is counted in the statistics, including the quadratures' rates.
+  EXPECT_EQ(in_state.stats.rhs_evaluations, in_state.evaluations);
+  EXPECT_EQ(declared.stats.rhs_evaluations, declared.evaluations);
+  // Equally accurate, states, quadratures (values up to 51) and dense output alike.
+  const double allowed = kCvodeGlobalErrorFactor * kQuadRtol * StiffWithQuadratures::weight(kQuadratures);
+  for (const Outcome* o : {&in_state, &declared}) {
+    EXPECT_LT(o->error, allowed);
+    EXPECT_LT(o->dense_error, allowed);
+  }
+  // Outside the Newton system: a difference-quotient Jacobian of the in-state run costs 1 + nq
+  // calls, of the declared run 1, while the declared run's Newton iterations and quadrature rates
+  // cost about 2 calls per step (~500 here), far below the nq J / 2 (~500 for J = 5) of
+  // Jacobian columns it saves at nq = 200.
+  ASSERT_GT(in_state.stats.jacobian_evaluations, 0);
+  EXPECT_GE(in_state.evaluations, (1 + kQuadratures) * in_state.stats.jacobian_evaluations);
+  EXPECT_LT(declared.evaluations,
+            in_state.evaluations - kQuadratures * in_state.stats.jacobian_evaluations / 2);
+}
+
 TEST(IntegratorComparison, AgreeOnNonlinearPendulumAtTightTolerance) {
   Pendulum system;
   const VectorXd x0 = Vector2d(1.0, 0.0);  // 1 rad: well outside the linear range

@@ -1,6 +1,6 @@
 #include "cvode_integrator.h"
 
-#include <cvode/cvode_ls.h>
+#include <cvodes/cvodes_ls.h>
 #include <nvector/nvector_serial.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
@@ -58,11 +58,15 @@ void CvodeIntegrator::free_solver() {
   if (jacobian_ != nullptr) SUNMatDestroy(jacobian_);
   if (output_ != nullptr) N_VDestroy(output_);
   if (dense_ != nullptr) N_VDestroy(dense_);
+  if (quadrature_ != nullptr) N_VDestroy(quadrature_);
+  if (quadrature_dense_ != nullptr) N_VDestroy(quadrature_dense_);
   cvode_ = nullptr;
   linear_solver_ = nullptr;
   jacobian_ = nullptr;
   output_ = nullptr;
   dense_ = nullptr;
+  quadrature_ = nullptr;
+  quadrature_dense_ = nullptr;
 }
 
 void CvodeIntegrator::check(int flag, const char* call) const {
@@ -77,9 +81,23 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
   integrator_checks::require_dimension(name(), system, x0);
   free_solver();  // initialize() may bind a system of another dimension
   system_ = &system;
-  const auto n = static_cast<sunindextype>(x0.size());
+  feedback_index_.clear();
+  quadrature_index_.clear();
+  for (int i = 0; i < static_cast<int>(x0.size()); ++i)
+    (system.is_quadrature(i) ? quadrature_index_ : feedback_index_).push_back(i);
+  if (feedback_index_.empty()) {  // nothing for Newton to solve: integrate everything as y
+    feedback_index_.swap(quadrature_index_);
+  }
+  const auto n = static_cast<sunindextype>(feedback_index_.size());
+  const auto nq = static_cast<sunindextype>(quadrature_index_.size());
   x_ = x0;
-  output_buffer_ = x0;
+  rhs_x_ = x0;
+  rhs_xdot_.setZero(x0.size());
+  output_buffer_.resize(n);
+  dense_buffer_.resize(n);
+  quadrature_buffer_.resize(nq);
+  quadrature_dense_buffer_.resize(nq);
+  split(x0);
   t_ = t0;
   t_previous_ = t0;
   has_step_ = false;
@@ -91,9 +109,14 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
   rhs_exception_ = nullptr;
 
   output_ = N_VMake_Serial(n, output_buffer_.data(), context_);
-  dense_ = N_VMake_Serial(n, output_buffer_.data(), context_);
+  dense_ = N_VMake_Serial(n, dense_buffer_.data(), context_);
+  if (nq > 0) {
+    quadrature_ = N_VMake_Serial(nq, quadrature_buffer_.data(), context_);
+    quadrature_dense_ = N_VMake_Serial(nq, quadrature_dense_buffer_.data(), context_);
+  }
   cvode_ = CVodeCreate(CV_BDF, context_);
-  if (output_ == nullptr || dense_ == nullptr || cvode_ == nullptr) {
+  if (output_ == nullptr || dense_ == nullptr || cvode_ == nullptr ||
+      (nq > 0 && (quadrature_ == nullptr || quadrature_dense_ == nullptr))) {
     free_solver();
     throw std::runtime_error("cvode: could not allocate the solver");
   }
@@ -101,6 +124,11 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
   check(CVodeInit(cvode_, &CvodeIntegrator::rhs, t0, output_), "CVodeInit");
   check(CVodeSetUserData(cvode_, this), "CVodeSetUserData");
   check(CVodeSStolerances(cvode_, options_.rtol, options_.atol), "CVodeSStolerances");
+  if (nq > 0) {
+    check(CVodeQuadInit(cvode_, &CvodeIntegrator::quadrature_rhs, quadrature_), "CVodeQuadInit");
+    check(CVodeQuadSStolerances(cvode_, options_.rtol, options_.atol), "CVodeQuadSStolerances");
+    check(CVodeSetQuadErrCon(cvode_, SUNTRUE), "CVodeSetQuadErrCon");
+  }
   jacobian_ = SUNDenseMatrix(n, n, context_);
   linear_solver_ = SUNLinSol_Dense(output_, jacobian_, context_);
   if (jacobian_ == nullptr || linear_solver_ == nullptr) {
@@ -126,8 +154,9 @@ void CvodeIntegrator::reinitialize(double t, const Eigen::VectorXd& x) {
   add(carried_, integrator_counters());  // CVodeReInit zeroes these
   linear_solver_reset_pending_ = true;
   x_ = x;
-  output_buffer_ = x;
+  split(x);
   check(CVodeReInit(cvode_, t, output_), "CVodeReInit");
+  if (quadrature_ != nullptr) check(CVodeQuadReInit(cvode_, quadrature_), "CVodeQuadReInit");
   t_ = t;
   t_previous_ = t;
   has_step_ = false;
@@ -162,9 +191,14 @@ StepStatus CvodeIntegrator::step(double t_stop) {
   // A step that failed after non-finite derivatives ends as kNonFinite (CVODE itself reports the
   // retries that followed as an error-test or convergence failure).
   if (last_flag_ < 0) return nonfinite_in_step_ ? StepStatus::kNonFinite : status_from_flag(last_flag_);
-  if (!output_buffer_.allFinite()) return StepStatus::kNonFinite;
+  if (quadrature_ != nullptr) {
+    sunrealtype t_quadrature = t_reached;
+    last_flag_ = CVodeGetQuad(cvode_, &t_quadrature, quadrature_);
+    if (last_flag_ < 0) return StepStatus::kStepSizeCollapse;
+  }
+  if (!output_buffer_.allFinite() || !quadrature_buffer_.allFinite()) return StepStatus::kNonFinite;
 
-  x_ = output_buffer_;  // same size: a copy, no allocation
+  gather(output_buffer_.data(), quadrature_buffer_.data(), x_);  // no allocation
   t_previous_ = t_;
   t_ = last_flag_ == CV_TSTOP_RETURN ? t_stop : t_reached;
   has_step_ = true;
@@ -175,21 +209,37 @@ StepStatus CvodeIntegrator::step(double t_stop) {
 void CvodeIntegrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
   assert(x.size() == x_.size());
   if (integrator_checks::interpolate_without_step(t, t_previous_, t_, has_step_, x_, x)) return;
-  N_VSetArrayPointer(x.data(), dense_);  // no copy: CVODE writes straight into the caller's buffer
-  if (CVodeGetDky(cvode_, t, 0, dense_) != CV_SUCCESS) {
+  if (CVodeGetDky(cvode_, t, 0, dense_) != CV_SUCCESS ||
+      (quadrature_dense_ != nullptr &&
+       CVodeGetQuadDky(cvode_, t, 0, quadrature_dense_) != CV_SUCCESS)) {
     x.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return;
   }
+  gather(dense_buffer_.data(), quadrature_dense_buffer_.data(), x);
+}
+
+void CvodeIntegrator::gather(const double* y, const double* yq,
+                             Eigen::Ref<Eigen::VectorXd> x) const {
+  for (size_t k = 0; k < feedback_index_.size(); ++k) x(feedback_index_[k]) = y[k];
+  for (size_t k = 0; k < quadrature_index_.size(); ++k) x(quadrature_index_[k]) = yq[k];
+}
+
+void CvodeIntegrator::split(const Eigen::VectorXd& x) {
+  for (size_t k = 0; k < feedback_index_.size(); ++k) output_buffer_(k) = x(feedback_index_[k]);
+  for (size_t k = 0; k < quadrature_index_.size(); ++k)
+    quadrature_buffer_(k) = x(quadrature_index_[k]);
 }
 
 IntegratorStats CvodeIntegrator::integrator_counters() const {
-  long steps = 0, rhs = 0, error_test_failures = 0, solve_failures = 0;
+  long steps = 0, rhs = 0, quadrature_rhs = 0, error_test_failures = 0, solve_failures = 0;
   CVodeGetNumSteps(cvode_, &steps);
   CVodeGetNumRhsEvals(cvode_, &rhs);
+  if (quadrature_ != nullptr) CVodeGetQuadNumRhsEvals(cvode_, &quadrature_rhs);
   CVodeGetNumErrTestFails(cvode_, &error_test_failures);
   CVodeGetNumStepSolveFails(cvode_, &solve_failures);  // steps rejected for Newton non-convergence
   IntegratorStats counters;
   counters.steps = steps;
-  counters.rhs_evaluations = rhs;
+  counters.rhs_evaluations = rhs + quadrature_rhs;  // each a full system evaluation
   counters.rejected_steps = error_test_failures + solve_failures;
   return counters;
 }
@@ -212,20 +262,36 @@ IntegratorStats CvodeIntegrator::stats() const {
   return stats;
 }
 
-int CvodeIntegrator::rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
-  auto& self = *static_cast<CvodeIntegrator*>(user_data);
-  const Eigen::Index n = self.x_.size();
-  const Eigen::Map<const Eigen::VectorXd> x(N_VGetArrayPointer(y), n);
-  Eigen::Map<Eigen::VectorXd> xdot(N_VGetArrayPointer(ydot), n);
+int CvodeIntegrator::evaluate(sunrealtype t, N_Vector y) {
+  const double* yv = N_VGetArrayPointer(y);
+  for (size_t k = 0; k < feedback_index_.size(); ++k) rhs_x_(feedback_index_[k]) = yv[k];
   try {
-    self.system_->derivatives(t, x, xdot);
+    system_->derivatives(t, rhs_x_, rhs_xdot_);
   } catch (...) {
-    self.rhs_exception_ = std::current_exception();
+    rhs_exception_ = std::current_exception();
     return -1;  // unrecoverable: CVode returns at once and step() rethrows
   }
-  if (xdot.allFinite()) return 0;
-  self.nonfinite_in_step_ = true;
+  if (rhs_xdot_.allFinite()) return 0;
+  nonfinite_in_step_ = true;
   return 1;  // recoverable: CVODE retries with a smaller step
+}
+
+int CvodeIntegrator::rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
+  auto& self = *static_cast<CvodeIntegrator*>(user_data);
+  const int flag = self.evaluate(t, y);
+  double* out = N_VGetArrayPointer(ydot);
+  for (size_t k = 0; k < self.feedback_index_.size(); ++k)
+    out[k] = self.rhs_xdot_(self.feedback_index_[k]);
+  return flag;
+}
+
+int CvodeIntegrator::quadrature_rhs(sunrealtype t, N_Vector y, N_Vector yq_dot, void* user_data) {
+  auto& self = *static_cast<CvodeIntegrator*>(user_data);
+  const int flag = self.evaluate(t, y);
+  double* out = N_VGetArrayPointer(yq_dot);
+  for (size_t k = 0; k < self.quadrature_index_.size(); ++k)
+    out[k] = self.rhs_xdot_(self.quadrature_index_[k]);
+  return flag;
 }
 
 void CvodeIntegrator::on_error(int /*error_code*/, const char* /*module*/, const char* function,

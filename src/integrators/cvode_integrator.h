@@ -16,18 +16,27 @@
 // reinitialize() calls CVodeReInit: BDF restarts at order 1, so CVODE re-estimates the first step
 // (a step that suited order 5 is far too large for order 1); statistics stay cumulative.
 //
+// Quadratures: components the system declares with OdeSystem::is_quadrature (integrals no
+// derivative reads: work done, costs) are integrated by CVODES' quadrature module (CVodeQuadInit),
+// outside the Newton system, so its matrix, LU and solves are of the feedback components only
+// (18 of the 23 states in a rigid sliding-mode loop). They stay under error control with the same
+// rtol and atol (CVodeSetQuadErrCon), as when they were part of the state; their rates cost one
+// more system evaluation per step, at the corrected state. CVODES is CVODE with this module and
+// sensitivities: the same BDF code and flags.
+//
 // Allocation: stages and the RHS wrapper do not allocate, but CVODE's dense difference-quotient
 // Jacobian (cvLsDenseDQJac) creates and destroys an N_Vector header on each Jacobian evaluation:
 // three small mallocs every time the Jacobian is refreshed (typically every ~20 steps).
 #pragma once
 
-#include <cvode/cvode.h>
+#include <cvodes/cvodes.h>
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
 #include <sundials/sundials_matrix.h>
 #include <sundials/sundials_nvector.h>
 
 #include <exception>
+#include <vector>
 
 #include "cranelab/integrator.h"
 
@@ -61,6 +70,14 @@ class CvodeIntegrator final : public Integrator {
 
  private:
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data);
+  static int quadrature_rhs(sunrealtype t, N_Vector y, N_Vector yq_dot, void* user_data);
+  // The system's derivatives at the feedback components y (the quadratures keep their last
+  // values: nothing reads them); false and nonfinite_in_step_ set if any rate is non-finite, -1
+  // with the exception kept in rhs_exception_ if the system threw.
+  int evaluate(sunrealtype t, N_Vector y);
+  // x's feedback and quadrature components from (or into) CVODE's two vectors.
+  void gather(const double* y, const double* yq, Eigen::Ref<Eigen::VectorXd> x) const;
+  void split(const Eigen::VectorXd& x);
   static void on_error(int error_code, const char* module, const char* function, char* message,
                        void* user_data);
   void free_solver();
@@ -75,13 +92,20 @@ class CvodeIntegrator final : public Integrator {
 
   SUNContext context_ = nullptr;
   void* cvode_ = nullptr;
-  N_Vector output_ = nullptr;  // wraps output_buffer_; CVode writes the new state here
-  N_Vector dense_ = nullptr;   // header only: interpolate() points it at the caller's buffer
+  N_Vector output_ = nullptr;  // wraps output_buffer_: CVode writes the feedback components here
+  N_Vector dense_ = nullptr;   // wraps dense_buffer_, for CVodeGetDky
+  N_Vector quadrature_ = nullptr;        // wraps quadrature_buffer_ (CVodeGetQuad)
+  N_Vector quadrature_dense_ = nullptr;  // wraps quadrature_dense_buffer_ (CVodeGetQuadDky)
   SUNMatrix jacobian_ = nullptr;
   SUNLinearSolver linear_solver_ = nullptr;
 
+  std::vector<int> feedback_index_;    // x indices of CVODE's y
+  std::vector<int> quadrature_index_;  // x indices of CVODES' quadratures (may be empty)
   Eigen::VectorXd x_;
   Eigen::VectorXd output_buffer_;  // separate from x_ so that a failed step leaves x_ untouched
+  Eigen::VectorXd quadrature_buffer_;
+  mutable Eigen::VectorXd dense_buffer_, quadrature_dense_buffer_;  // interpolate()'s scratch
+  Eigen::VectorXd rhs_x_, rhs_xdot_;  // the system's full state and rates inside rhs()
   double t_ = 0.0;
   double t_previous_ = 0.0;
   bool has_step_ = false;
