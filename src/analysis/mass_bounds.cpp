@@ -68,14 +68,12 @@ ExtremeEigenvalue compass_max(const std::function<double(double, double)>& f, do
   return {best, theta, phi};
 }
 
-// Maximum of f over the range: grid, then refinement from the best discrete local maxima.
-ExtremeEigenvalue find_max(const std::function<double(double, double)>& f, const Eigen::VectorXd& th,
-                           const Eigen::VectorXd& ph, const Box& box, bool refine, long& evals) {
+// Maximum of f over the range: its values v(i, j) = f(th(i), ph(j)) on the grid, then refinement
+// from the best discrete local maxima.
+ExtremeEigenvalue find_max(const std::function<double(double, double)>& f, const Eigen::MatrixXd& v,
+                           const Eigen::VectorXd& th, const Eigen::VectorXd& ph, const Box& box,
+                           bool refine, long& evals) {
   const int n = static_cast<int>(th.size()), m = static_cast<int>(ph.size());
-  Eigen::MatrixXd v(n, m);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < m; ++j) v(i, j) = f(th(i), ph(j));
-  evals += static_cast<long>(n) * m;
 
   struct Cand {
     double value;
@@ -179,11 +177,20 @@ MassBounds compute_mass_bounds(const CraneParams& p, const MassBoundsOptions& o)
   const Box box{-0.5 * std::numbers::pi, 0.5 * std::numbers::pi, 0.0, p.nominal_length / p.winch_radius};
 
   MassBounds out;
-  long evals = 0;
+  // Every field on the grid from one pass (the nine extremes below share it); only the
+  // refinements evaluate again.
+  const int n = static_cast<int>(th.size()), m = static_cast<int>(ph.size());
+  std::vector<MassBoundsPoint> grid(static_cast<size_t>(n) * m);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < m; ++j) grid[static_cast<size_t>(i) * m + j] = mass_bounds_at(p, ph(j), th(i));
+  long evals = static_cast<long>(n) * m;
   using Getter = std::function<double(const MassBoundsPoint&)>;
+  Eigen::MatrixXd values(n, m);
   auto max_of = [&](const Getter& g) {
-    return find_max([&](double t, double f) { return g(mass_bounds_at(p, f, t)); }, th, ph, box,
-                    o.refine, evals);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < m; ++j) values(i, j) = g(grid[static_cast<size_t>(i) * m + j]);
+    return find_max([&](double t, double f) { return g(mass_bounds_at(p, f, t)); }, values, th, ph,
+                    box, o.refine, evals);
   };
   auto min_of = [&](const Getter& g) {
     ExtremeEigenvalue e = max_of([&](const MassBoundsPoint& x) { return -g(x); });
