@@ -25,6 +25,10 @@ StepStatus status_from_flag(int flag) {
     case CV_FIRST_RHSFUNC_ERR:
     case CV_REPTD_RHSFUNC_ERR:
     case CV_UNREC_RHSFUNC_ERR:
+    case CV_QRHSFUNC_FAIL:  // the same system evaluation, called for the quadratures' rates
+    case CV_FIRST_QRHSFUNC_ERR:
+    case CV_REPTD_QRHSFUNC_ERR:
+    case CV_UNREC_QRHSFUNC_ERR:
       return StepStatus::kNonFinite;
     default:  // CV_ERR_FAILURE, CV_CONV_FAILURE, CV_TOO_CLOSE, CV_TOO_MUCH_ACC, solver failures
       return StepStatus::kStepSizeCollapse;

@@ -6,9 +6,10 @@
 // interpolant (CVodeGetDky). The step-size floor min_step * (|t| + 1) is passed to CVODE as hmin
 // before every step, so a collapsing step ends with CV_ERR_FAILURE / CV_CONV_FAILURE.
 //
-// Flags map to statuses as: CV_TOO_MUCH_WORK -> kTooManySteps; CV_RHSFUNC_FAIL and the
-// *_RHSFUNC_ERR flags -> kNonFinite (the RHS wrapper reports a non-finite derivative as a
-// recoverable failure, so CVODE first retries with smaller steps); every other failure
+// Flags map to statuses as: CV_TOO_MUCH_WORK -> kTooManySteps; CV_RHSFUNC_FAIL,
+// CV_QRHSFUNC_FAIL and the *_RHSFUNC_ERR, *_QRHSFUNC_ERR flags -> kNonFinite (the RHS wrapper
+// reports a non-finite derivative as a recoverable failure, so CVODE first retries with smaller
+// steps); every other failure
 // (CV_ERR_FAILURE, CV_CONV_FAILURE, CV_TOO_CLOSE, CV_TOO_MUCH_ACC, linear solver failures)
 // -> kStepSizeCollapse. last_flag() and last_message() keep CVODE's own account; CVODE's printing
 // to stderr is silenced. On a non-kOk status time() and state() stay at the last step.
