@@ -761,6 +761,28 @@ TEST(IntegratorComparison, CvodeIntegratesDeclaredQuadraturesOutsideItsNewtonSys
             in_state.evaluations - kQuadratures * in_state.stats.jacobian_evaluations / 2);
 }
 
+// A quadrature's rate that turns non-finite ends the run as kNonFinite, as the state's would, also
+// when CVODES integrates it outside the Newton system (its own failure flags).
+TEST(IntegratorComparison, CvodeReportsANonFiniteQuadratureRate) {
+  class NanQuadrature final : public OdeSystem {
+   public:
+    int dimension() const override { return 2; }
+    bool is_quadrature(int i) const override { return i == 1; }
+    void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
+                     Eigen::Ref<VectorXd> xdot) override {
+      xdot[0] = -x[0];
+      xdot[1] = t < 1.0 ? x[0] : std::numeric_limits<double>::quiet_NaN();
+    }
+  } system;
+  auto integrator = make_integrator(IntegratorKind::kCvodeBdf, make_options(kRtol, kAtol));
+  integrator->initialize(system, 0.0, Vector2d(1.0, 0.0));
+  StepStatus status = StepStatus::kOk;
+  while (status == StepStatus::kOk && integrator->time() < 2.0) status = integrator->step(2.0);
+  EXPECT_EQ(status, StepStatus::kNonFinite);
+  EXPECT_LT(integrator->time(), 1.0 + 1e-9);
+  EXPECT_TRUE(integrator->state().allFinite());
+}
+
 TEST(IntegratorComparison, AgreeOnNonlinearPendulumAtTightTolerance) {
   Pendulum system;
   const VectorXd x0 = Vector2d(1.0, 0.0);  // 1 rad: well outside the linear range
