@@ -64,6 +64,26 @@ bool cholesky_solve(Eigen::Matrix<double, D, D>& m, Eigen::Matrix<double, D, 1>&
   return true;
 }
 
+// The rigid cable's m x = b in place, using M23 = 0 (winch and sway do not couple in M):
+// with m = [[a, b, c], [b, d, 0], [c, 0, e]], eliminate x1 and x2 through the Schur complement
+// s = a - b^2 / d - c^2 / e. m is positive definite exactly when d, e and s are positive
+// (Sylvester's criterion in the order 1, 2, 0), so this is also the definiteness test; three
+// divisions and no square root instead of Cholesky's three roots and nine divisions. Checked like
+// cholesky_solve, by the Lagrange residual at N = 0 and the NaN of a non-positive-definite M.
+bool rigid_solve(const Eigen::Matrix3d& m, Eigen::Vector3d& b) {
+  const double d = m(1, 1), e = m(2, 2);
+  if (!(d > 0.0) || !(e > 0.0)) return false;  // also false for NaN
+  const double inv_d = 1.0 / d, inv_e = 1.0 / e;
+  const double bd = m(0, 1) * inv_d, ce = m(0, 2) * inv_e;
+  const double s = m(0, 0) - bd * m(0, 1) - ce * m(0, 2);
+  if (!(s > 0.0)) return false;
+  const double x0 = (b(0) - bd * b(1) - ce * b(2)) / s;
+  b(1) = (b(1) - m(0, 1) * x0) * inv_d;
+  b(2) = (b(2) - m(0, 2) * x0) * inv_e;
+  b(0) = x0;
+  return true;
+}
+
 template <int N>
 class Kernel final : public DynamicsKernel {
   using T = Types<N>;
@@ -272,7 +292,10 @@ class Kernel final : public DynamicsKernel {
     }
     Eigen::Map<VecD> out(qdd, 3 + n_);
     bool positive_definite;
-    if constexpr (T::kFixed) {
+    if constexpr (N == 0) {
+      positive_definite = rigid_solve(m, rhs);
+      out = rhs;
+    } else if constexpr (T::kFixed) {
       positive_definite = cholesky_solve(m, rhs);
       out = rhs;
     } else {

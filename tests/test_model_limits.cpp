@@ -645,5 +645,30 @@ TEST(AxialVibration, ManyModesConvergeToTheFixedMassBarFromAbove) {
   }
 }
 
+// ---- The solve where M is singular -------------------------------------------------------------
+// With the cable reeled in to nothing (l = 0) the payload's sway inertia M33 = m2 l^2 + mu l^3 / 3
+// vanishes: M is singular, and forward_dynamics must say so with NaN in every entry (which the
+// simulator turns into a status), not return an infinite or arbitrary acceleration. N = 0 (its
+// own elimination solve, with and without cable mass) and N = 1, 2 (the fixed-size Cholesky).
+TEST(ForwardDynamics, IsNaNWhereTheMassMatrixIsSingular) {
+  for (const CraneParams& p : {section_34(0), massless_cable(), section_34(1), section_34(2)}) {
+    SCOPED_TRACE("N = " + std::to_string(p.modes) + ", rho_c = " + std::to_string(p.cable_density));
+    const CraneModel model(p);
+    auto ws = model.make_workspace();
+    const int d = model.dof();
+    Eigen::VectorXd q = Eigen::VectorXd::Zero(d), qd = Eigen::VectorXd::Zero(d), qdd(d);
+    q(coord::kPhi) = p.nominal_length / p.winch_radius;  // l = L - r phi = 0
+    q(coord::kTheta) = 0.1;
+    qd(coord::kXa) = 0.2;
+    ASSERT_EQ(model.hoist_length(q), 0.0);
+    model.forward_dynamics(q, qd, Eigen::Vector2d(10.0, 5.0), qdd, ws);
+    for (int i = 0; i < d; ++i) EXPECT_TRUE(std::isnan(qdd(i))) << "qddot(" << i << ") = " << qdd(i);
+    // Just off it, M is positive definite again and the accelerations are finite.
+    q(coord::kPhi) = (p.nominal_length - 1e-3) / p.winch_radius;
+    model.forward_dynamics(q, qd, Eigen::Vector2d(10.0, 5.0), qdd, ws);
+    EXPECT_TRUE(qdd.allFinite()) << qdd.transpose();
+  }
+}
+
 }  // namespace
 }  // namespace cranelab
