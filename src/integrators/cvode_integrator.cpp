@@ -266,7 +266,8 @@ IntegratorStats CvodeIntegrator::stats() const {
   return stats;
 }
 
-int CvodeIntegrator::evaluate(sunrealtype t, N_Vector y) {
+int CvodeIntegrator::evaluate(sunrealtype t, N_Vector y, N_Vector rates,
+                              const std::vector<int>& which) {
   const double* yv = N_VGetArrayPointer(y);
   for (size_t k = 0; k < feedback_index_.size(); ++k) rhs_x_(feedback_index_[k]) = yv[k];
   try {
@@ -275,6 +276,8 @@ int CvodeIntegrator::evaluate(sunrealtype t, N_Vector y) {
     rhs_exception_ = std::current_exception();
     return -1;  // unrecoverable: CVode returns at once and step() rethrows
   }
+  double* out = N_VGetArrayPointer(rates);
+  for (size_t k = 0; k < which.size(); ++k) out[k] = rhs_xdot_(which[k]);
   if (rhs_xdot_.allFinite()) return 0;
   nonfinite_in_step_ = true;
   return 1;  // recoverable: CVODE retries with a smaller step
@@ -282,20 +285,12 @@ int CvodeIntegrator::evaluate(sunrealtype t, N_Vector y) {
 
 int CvodeIntegrator::rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
   auto& self = *static_cast<CvodeIntegrator*>(user_data);
-  const int flag = self.evaluate(t, y);
-  double* out = N_VGetArrayPointer(ydot);
-  for (size_t k = 0; k < self.feedback_index_.size(); ++k)
-    out[k] = self.rhs_xdot_(self.feedback_index_[k]);
-  return flag;
+  return self.evaluate(t, y, ydot, self.feedback_index_);
 }
 
 int CvodeIntegrator::quadrature_rhs(sunrealtype t, N_Vector y, N_Vector yq_dot, void* user_data) {
   auto& self = *static_cast<CvodeIntegrator*>(user_data);
-  const int flag = self.evaluate(t, y);
-  double* out = N_VGetArrayPointer(yq_dot);
-  for (size_t k = 0; k < self.quadrature_index_.size(); ++k)
-    out[k] = self.rhs_xdot_(self.quadrature_index_[k]);
-  return flag;
+  return self.evaluate(t, y, yq_dot, self.quadrature_index_);
 }
 
 void CvodeIntegrator::on_error(int /*error_code*/, const char* /*module*/, const char* function,

@@ -72,10 +72,11 @@ class CvodeIntegrator final : public Integrator {
  private:
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data);
   static int quadrature_rhs(sunrealtype t, N_Vector y, N_Vector yq_dot, void* user_data);
-  // The system's derivatives at the feedback components y (the quadratures keep their last
-  // values: nothing reads them); false and nonfinite_in_step_ set if any rate is non-finite, -1
-  // with the exception kept in rhs_exception_ if the system threw.
-  int evaluate(sunrealtype t, N_Vector y);
+  // The system's derivatives at the feedback components y (the quadrature entries of the state
+  // passed to the system are stale: nothing reads them), the components `which` written to rates.
+  // Returns CVODE's convention: 0; 1 (recoverable, nonfinite_in_step_ set) if any rate is
+  // non-finite; -1 with the exception kept in rhs_exception_ if the system threw.
+  int evaluate(sunrealtype t, N_Vector y, N_Vector rates, const std::vector<int>& which);
   // x's feedback and quadrature components from (or into) CVODE's two vectors.
   void gather(const double* y, const double* yq, Eigen::Ref<Eigen::VectorXd> x) const;
   void split(const Eigen::VectorXd& x);
