@@ -22,7 +22,12 @@ if(CRANELAB_BUILD_TESTS)
            COMMAND whole_run --repeats 1 --rk4-step 0.01 ${PROJECT_SOURCE_DIR}/scenarios/rigid_free_swing.toml)
   add_test(NAME bench_controllers_smoke
            COMMAND bench_controllers ${PROJECT_SOURCE_DIR} --benchmark_min_time=0.0001)
-  set_tests_properties(bench_dynamics_smoke whole_run_smoke bench_controllers_smoke PROPERTIES LABELS bench)
+  # The alternated two-build harness, here with one build as both.
+  add_test(NAME ab_compare_smoke
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/ab_compare.py $<TARGET_FILE:cranelab_cli>
+                   $<TARGET_FILE:cranelab_cli> ${PROJECT_SOURCE_DIR}/scenarios/rigid_free_swing.toml --repeats 1)
+  set_tests_properties(bench_dynamics_smoke whole_run_smoke bench_controllers_smoke ab_compare_smoke
+                       PROPERTIES LABELS bench)
 endif()
 
 add_executable(sweep_throughput sweep_throughput.cpp)
