@@ -725,11 +725,17 @@ TEST(IntegratorComparison, CvodeIntegratesDeclaredQuadraturesOutsideItsNewtonSys
     integrator->initialize(system, 0.0, system.exact(0.0));
     VectorXd mid(system.dimension());
     double dense_error = 0.0;
-    while (integrator->time() < kEnd) {
-      EXPECT_EQ(integrator->step(kEnd), StepStatus::kOk);
-      const double tm = 0.5 * (integrator->previous_time() + integrator->time());
-      integrator->interpolate(tm, mid);
-      dense_error = std::max(dense_error, max_abs_error(mid, system.exact(tm)));
+    for (double t_stop : {0.37, 2.0 / 3.0, kEnd}) {  // lands exactly on each stop time
+      while (integrator->time() < t_stop) {
+        if (integrator->step(t_stop) != StepStatus::kOk) {
+          ADD_FAILURE() << "step failed at t = " << integrator->time();
+          break;
+        }
+        const double tm = 0.5 * (integrator->previous_time() + integrator->time());
+        integrator->interpolate(tm, mid);
+        dense_error = std::max(dense_error, max_abs_error(mid, system.exact(tm)));
+      }
+      EXPECT_EQ(integrator->time(), t_stop);
     }
     return Outcome{integrator->stats(), system.evaluations,
                    max_abs_error(integrator->state(), system.exact(kEnd)), dense_error};

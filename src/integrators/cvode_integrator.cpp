@@ -196,9 +196,9 @@ StepStatus CvodeIntegrator::step(double t_stop) {
   // retries that followed as an error-test or convergence failure).
   if (last_flag_ < 0) return nonfinite_in_step_ ? StepStatus::kNonFinite : status_from_flag(last_flag_);
   if (quadrature_ != nullptr) {
-    sunrealtype t_quadrature = t_reached;
-    last_flag_ = CVodeGetQuad(cvode_, &t_quadrature, quadrature_);
-    if (last_flag_ < 0) return StepStatus::kStepSizeCollapse;
+    sunrealtype t_quadrature = t_reached;  // last_flag_ keeps CVode's flag (CV_TSTOP_RETURN below)
+    if (CVodeGetQuad(cvode_, &t_quadrature, quadrature_) != CV_SUCCESS)
+      return StepStatus::kStepSizeCollapse;
   }
   if (!output_buffer_.allFinite() || !quadrature_buffer_.allFinite()) return StepStatus::kNonFinite;
 
