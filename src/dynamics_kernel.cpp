@@ -107,6 +107,8 @@ class Kernel final : public DynamicsKernel {
     dee_ = dee.size() ? Mat(dee) : Mat(Mat::Zero(n_, n_));
     m44_const_ = p_.m2 * psi_.transpose() * psi_;
     tip_load_ = p_.m2 * psi_;  // m2 Psi_l
+    rigid_m22_ = p_.drum_inertia + p_.r * p_.r * (p_.m2 + p_.mu * p_.L);
+    mu_third_ = p_.mu / 3.0;
   }
 
   // Quantities every evaluation needs, computed once.
@@ -135,6 +137,15 @@ class Kernel final : public DynamicsKernel {
   template <class Out>
   void fill_mass(const Terms& t, Out& m) const {
     const double r = p_.r, m2 = p_.m2, mu = p_.mu, l = t.l;
+    if constexpr (N == 0) {  // the lines below without their q_e terms, which vanish
+      m(0, 0) = p_.m_total;
+      m(0, 1) = m(1, 0) = r * t.s * (m2 + mu * l);
+      m(0, 2) = m(2, 0) = -t.c * l * (m2 + 0.5 * mu * l);
+      m(1, 1) = rigid_m22_;
+      m(1, 2) = m(2, 1) = 0.0;
+      m(2, 2) = l * l * (m2 + mu_third_ * l);
+      return;
+    }
     m(0, 0) = p_.m_total;
     m(0, 1) = r * t.s * (m2 + mu * (l + t.l1q));
     m(0, 2) = -t.c * (m2 * t.p_l + mu * (0.5 * l * l + l * t.l2q));
@@ -212,6 +223,10 @@ class Kernel final : public DynamicsKernel {
 
   // f_non of (2.6).
   void forces(const Terms& t, const double* q, const double* qdp, VecD& f) const {
+    if constexpr (N == 0) {
+      rigid_forces(t, qdp, f);
+      return;
+    }
     const Eigen::Map<const Vec> qe(q + 3, n_), qed(qdp + 3, n_);
     const Eigen::Map<const VecD> qd(qdp, 3 + n_);
     const double r = p_.r, m2 = p_.m2, mu = p_.mu, g = p_.g, l = t.l, s = t.s, c = t.c;
@@ -244,6 +259,29 @@ class Kernel final : public DynamicsKernel {
       fe -= (r * mu * phd) * (l12_ * qed);
       fe += (thd * thd) * (t.p_l * tip_load_.transpose() + mu * (l * l * l21_.transpose() + l * t.l22q));
     }
+  }
+
+  // forces() for N = 0, written out: with no q_e every Lambda term vanishes, P_l = l, and Mdot
+  // has only the entries (0,1), (0,2), (2,2) (M11 and M22 are constant). The same expressions as
+  // the general path without its zero terms, which the compiler cannot drop (0 / l^2 is NaN at
+  // l = 0) and which cost five divisions. Checked at N = 0 by the same tests as the general path:
+  // the Lagrange residual against the independent automatic-differentiation reference
+  // (test_lagrangian), the Newton-Euler limits and the NaN of a singular M (test_model_limits).
+  void rigid_forces(const Terms& t, const double* qdp, VecD& f) const {
+    const double r = p_.r, m2 = p_.m2, mu = p_.mu, g = p_.g, l = t.l, s = t.s, c = t.c;
+    const double xd = qdp[0], phd = qdp[1], thd = qdp[2];
+    const double ld = -r * phd;
+    const double line = m2 + mu * l;         // m2 + mu l
+    const double gp = l * (m2 + 0.5 * mu * l);  // m2 l + mu l^2 / 2
+    const double md01 = r * (t.c * thd * line + t.s * mu * ld);
+    const double md02 = s * thd * gp - c * ld * line;
+    const double md22 = l * ld * (2.0 * m2 + mu * l);
+    const double dt_dth = xd * phd * r * c * line + xd * thd * s * gp;
+    const double dt_dl =
+        xd * phd * r * s * mu - xd * thd * c * line + 0.5 * thd * thd * l * (2.0 * m2 + mu * l);
+    f(0) = -(md01 * phd + md02 * thd);
+    f(1) = -md01 * xd - r * dt_dl - g * r * c * line;
+    f(2) = -(md02 * xd + md22 * thd) + dt_dth - g * s * gp;
   }
 
   void mass_matrix(const double* q, Eigen::Ref<Eigen::MatrixXd> m) const override {
@@ -326,6 +364,8 @@ class Kernel final : public DynamicsKernel {
   }
   KernelParams p_;
   int n_;
+  double rigid_m22_ = 0.0;  // M22 at N = 0 (constant): drum inertia + r^2 (m2 + mu L)
+  double mu_third_ = 0.0;   // mu / 3
   Row l1_, l2_, l21_, psi_, tip_load_;
   Mat l11_, l12_, l22_, l33_, dee_, m44_const_;
 };
