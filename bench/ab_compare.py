@@ -21,9 +21,15 @@ from pathlib import Path
 
 
 def run_once(cli, scenario, out):
-    subprocess.run([cli, "simulate", str(scenario), "-o", str(out), "--quiet"], check=True,
-                   stdout=subprocess.DEVNULL)
-    return json.loads((Path(out) / "summary.json").read_text())
+    # The CLI exits with 1 when a run stops early (a status other than finished) and still writes
+    # its summary; only a missing summary is an error here.
+    proc = subprocess.run([cli, "simulate", str(scenario), "-o", str(out), "--quiet"],
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    summary = Path(out) / "summary.json"
+    if not summary.exists():
+        sys.exit(f"ab_compare: {cli} simulate {scenario} wrote no summary (exit {proc.returncode}):"
+                 f"\n{proc.stderr}")
+    return json.loads(summary.read_text())
 
 
 def quartiles(values):
