@@ -28,6 +28,7 @@ add_library(cranelab
   src/integrators/dop853.cpp
   src/integrators/cvode_integrator.cpp
   src/integrators/arkode_integrator.cpp
+  src/integrators/eigen_dense_solver.cpp
   src/integrators/integrator_factory.cpp
   src/input_signal.cpp
   src/simulator.cpp

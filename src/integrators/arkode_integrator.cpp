@@ -44,7 +44,6 @@
 #include <sundials/sundials_linearsolver.h>
 #include <sundials/sundials_matrix.h>
 #include <sundials/sundials_nvector.h>
-#include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <cassert>
@@ -57,6 +56,7 @@
 #include <string>
 
 #include "cranelab/integrator.h"
+#include "eigen_dense_solver.h"
 #include "integrator_checks.h"
 
 namespace cranelab {
@@ -214,7 +214,7 @@ void ArkodeDirkIntegrator::initialize(OdeSystem& system, double t0, const Eigen:
         "ARKStepSetTableNum");
   check(ARKStepSStolerances(arkode_, options_.rtol, options_.atol), "ARKStepSStolerances");
   jacobian_ = SUNDenseMatrix(n, n, context_);
-  linear_solver_ = SUNLinSol_Dense(output_, jacobian_, context_);
+  linear_solver_ = make_eigen_dense_solver(n, context_);
   if (jacobian_ == nullptr || linear_solver_ == nullptr) {
     free_solver();
     throw std::runtime_error("arkode_dirk: could not allocate the dense linear solver");

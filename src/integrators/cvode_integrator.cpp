@@ -2,7 +2,6 @@
 
 #include <cvodes/cvodes_ls.h>
 #include <nvector/nvector_serial.h>
-#include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <cassert>
@@ -12,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "eigen_dense_solver.h"
 #include "integrator_checks.h"
 
 namespace cranelab {
@@ -134,7 +134,7 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
     check(CVodeSetQuadErrCon(cvode_, SUNTRUE), "CVodeSetQuadErrCon");
   }
   jacobian_ = SUNDenseMatrix(n, n, context_);
-  linear_solver_ = SUNLinSol_Dense(output_, jacobian_, context_);
+  linear_solver_ = make_eigen_dense_solver(n, context_);
   if (jacobian_ == nullptr || linear_solver_ == nullptr) {
     free_solver();
     throw std::runtime_error("cvode: could not allocate the dense linear solver");

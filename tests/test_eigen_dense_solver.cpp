@@ -1,0 +1,164 @@
+// The Eigen LU behind CVODE's and ARKODE's Newton iterations
+// (src/integrators/eigen_dense_solver.h), checked against SUNDIALS' own dense solver on the same
+// matrices: the same solution to round-off, the same zero-pivot convention, an in-place solve, and
+// no heap allocation per setup or solve.
+#include <gtest/gtest.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <Eigen/Dense>
+#include <limits>
+#include <random>
+
+#include "allocation_counter.h"
+#include "eigen_dense_solver.h"
+
+namespace {
+
+using cranelab::make_eigen_dense_solver;
+
+// Owns the SUNDIALS objects of one n x n system: a context, a dense matrix, two vectors and the
+// solver under test.
+class DenseSystem {
+ public:
+  explicit DenseSystem(int n) : n_(n) {
+    EXPECT_EQ(SUNContext_Create(nullptr, &context_), 0);
+    a_ = SUNDenseMatrix(n, n, context_);
+    x_ = N_VNew_Serial(n, context_);
+    b_ = N_VNew_Serial(n, context_);
+    solver_ = make_eigen_dense_solver(n, context_);
+  }
+  ~DenseSystem() {
+    SUNLinSolFree(solver_);
+    N_VDestroy(b_);
+    N_VDestroy(x_);
+    SUNMatDestroy(a_);
+    SUNContext_Free(&context_);
+  }
+  DenseSystem(const DenseSystem&) = delete;
+  DenseSystem& operator=(const DenseSystem&) = delete;
+
+  Eigen::Map<Eigen::MatrixXd> matrix() { return {SUNDenseMatrix_Data(a_), n_, n_}; }
+  Eigen::Map<Eigen::VectorXd> x() { return {N_VGetArrayPointer(x_), n_}; }
+  Eigen::Map<Eigen::VectorXd> b() { return {N_VGetArrayPointer(b_), n_}; }
+  SUNContext context() const { return context_; }
+  SUNMatrix a() const { return a_; }
+  N_Vector x_vector() const { return x_; }
+  N_Vector b_vector() const { return b_; }
+  SUNLinearSolver solver() const { return solver_; }
+
+ private:
+  int n_;
+  SUNContext context_ = nullptr;
+  SUNMatrix a_ = nullptr;
+  N_Vector x_ = nullptr, b_ = nullptr;
+  SUNLinearSolver solver_ = nullptr;
+};
+
+// A Newton matrix of the kind CVODE forms, I - gamma J, with a J whose entries span six decades
+// (a stiff loop's), and non-symmetric, so pivoting matters.
+Eigen::MatrixXd newton_matrix(int n, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::MatrixXd j(n, n);
+  for (int c = 0; c < n; ++c)
+    for (int r = 0; r < n; ++r) j(r, c) = u(rng) * std::pow(10.0, 3.0 * (u(rng) + 1.0));
+  return Eigen::MatrixXd::Identity(n, n) - 1e-3 * j;
+}
+
+TEST(EigenDenseSolver, SolvesAsSundialsDenseSolverDoes) {
+  std::mt19937 rng(12);
+  for (const int n : {1, 3, 6, 18, 23}) {
+    DenseSystem sys(n);
+    // SUNDIALS' dense solver, on its own copy of the matrix (its setup factors in place).
+    SUNMatrix a_ref = SUNDenseMatrix(n, n, sys.context());
+    N_Vector x_ref = N_VNew_Serial(n, sys.context());
+    SUNLinearSolver ref = SUNLinSol_Dense(x_ref, a_ref, sys.context());
+    ASSERT_EQ(SUNLinSolInitialize(sys.solver()), SUNLS_SUCCESS);
+    ASSERT_EQ(SUNLinSolInitialize(ref), SUNLS_SUCCESS);
+    for (int trial = 0; trial < 20; ++trial) {
+      const Eigen::MatrixXd m = newton_matrix(n, rng);
+      const Eigen::VectorXd rhs = Eigen::VectorXd::Random(n);
+      sys.matrix() = m;
+      Eigen::Map<Eigen::MatrixXd>(SUNDenseMatrix_Data(a_ref), n, n) = m;
+      ASSERT_EQ(SUNLinSolSetup(sys.solver(), sys.a()), SUNLS_SUCCESS);
+      ASSERT_EQ(SUNLinSolSetup(ref, a_ref), SUNLS_SUCCESS);
+      sys.b() = rhs;
+      ASSERT_EQ(SUNLinSolSolve(sys.solver(), sys.a(), sys.x_vector(), sys.b_vector(), 0.0),
+                SUNLS_SUCCESS);
+      N_Vector b_ref = N_VClone(x_ref);
+      Eigen::Map<Eigen::VectorXd>(N_VGetArrayPointer(b_ref), n) = rhs;
+      ASSERT_EQ(SUNLinSolSolve(ref, a_ref, x_ref, b_ref, 0.0), SUNLS_SUCCESS);
+      const Eigen::Map<const Eigen::VectorXd> xr(N_VGetArrayPointer(x_ref), n);
+      // Both are backward stable: residuals and the difference are of order cond(m) eps.
+      const double cond = m.norm() * m.inverse().norm();
+      const double eps = std::numeric_limits<double>::epsilon();
+      const Eigen::VectorXd x = sys.x();
+      EXPECT_LE((m * x - rhs).norm(), 20.0 * n * eps * m.norm() * x.norm()) << "n = " << n;
+      EXPECT_LE((x - xr).norm(), 20.0 * n * cond * eps * xr.norm()) << "n = " << n;
+      // The matrix is the integrator's: setup must not overwrite it.
+      EXPECT_EQ(sys.matrix(), m);
+      N_VDestroy(b_ref);
+    }
+    SUNLinSolFree(ref);
+    N_VDestroy(x_ref);
+    SUNMatDestroy(a_ref);
+  }
+}
+
+TEST(EigenDenseSolver, SolvesInPlaceWhenXIsB) {
+  std::mt19937 rng(3);
+  const int n = 18;
+  DenseSystem sys(n);
+  const Eigen::MatrixXd m = newton_matrix(n, rng);
+  const Eigen::VectorXd rhs = Eigen::VectorXd::Random(n);
+  sys.matrix() = m;
+  ASSERT_EQ(SUNLinSolSetup(sys.solver(), sys.a()), SUNLS_SUCCESS);
+  sys.b() = rhs;
+  ASSERT_EQ(SUNLinSolSolve(sys.solver(), sys.a(), sys.b_vector(), sys.b_vector(), 0.0),
+            SUNLS_SUCCESS);
+  const Eigen::VectorXd expected = m.partialPivLu().solve(rhs);
+  EXPECT_LE((Eigen::VectorXd(sys.b()) - expected).norm(), 1e-12 * expected.norm());
+}
+
+TEST(EigenDenseSolver, ZeroPivotIsARecoverableFailureNamingTheColumnAsSundialsDoes) {
+  const int n = 5;
+  DenseSystem sys(n);
+  SUNMatrix a_ref = SUNDenseMatrix(n, n, sys.context());
+  N_Vector x_ref = N_VNew_Serial(n, sys.context());
+  SUNLinearSolver ref = SUNLinSol_Dense(x_ref, a_ref, sys.context());
+  Eigen::MatrixXd m = Eigen::MatrixXd::Random(n, n) + 4.0 * Eigen::MatrixXd::Identity(n, n);
+  m.col(2).setZero();  // singular: the third column has no pivot
+  sys.matrix() = m;
+  Eigen::Map<Eigen::MatrixXd>(SUNDenseMatrix_Data(a_ref), n, n) = m;
+  EXPECT_EQ(SUNLinSolSetup(sys.solver(), sys.a()), SUNLS_LUFACT_FAIL);
+  EXPECT_EQ(SUNLinSolSetup(ref, a_ref), SUNLS_LUFACT_FAIL);
+  EXPECT_EQ(SUNLinSolLastFlag(sys.solver()), 3);  // 1-based column, as SUNLinSol_Dense reports
+  EXPECT_EQ(SUNLinSolLastFlag(ref), 3);
+  EXPECT_GT(SUNLS_LUFACT_FAIL, 0);  // positive: CVODE and ARKODE retry with a smaller step
+  // A wrongly sized matrix is refused, not read past its end.
+  SUNMatrix small = SUNDenseMatrix(n - 1, n - 1, sys.context());
+  EXPECT_EQ(SUNLinSolSetup(sys.solver(), small), SUNLS_ILL_INPUT);
+  SUNMatDestroy(small);
+  SUNLinSolFree(ref);
+  N_VDestroy(x_ref);
+  SUNMatDestroy(a_ref);
+}
+
+TEST(EigenDenseSolver, SetupAndSolveDoNotAllocate) {
+  std::mt19937 rng(5);
+  const int n = 23;
+  DenseSystem sys(n);
+  sys.matrix() = newton_matrix(n, rng);
+  sys.b().setRandom();
+  AllocationCount count;
+  for (int k = 0; k < 10; ++k) {
+    SUNLinSolSetup(sys.solver(), sys.a());
+    SUNLinSolSolve(sys.solver(), sys.a(), sys.x_vector(), sys.b_vector(), 0.0);
+    SUNLinSolSolve(sys.solver(), sys.a(), sys.b_vector(), sys.b_vector(), 0.0);
+  }
+  EXPECT_EQ(count.stop(), 0);
+}
+
+}  // namespace
