@@ -29,6 +29,7 @@ add_library(cranelab
   src/integrators/cvode_integrator.cpp
   src/integrators/arkode_integrator.cpp
   src/integrators/eigen_dense_solver.cpp
+  src/integrators/compiled_serial_ops.cpp
   src/integrators/integrator_factory.cpp
   src/input_signal.cpp
   src/simulator.cpp
@@ -82,3 +83,6 @@ option(CRANELAB_BUILD_PYTHON "Build the Python module cranelab (pybind11, Debian
 if(CRANELAB_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
+# Bitwise the arithmetic of SUNDIALS' own vector operations: no fused multiply-add contraction,
+# whatever -march a build adds (src/integrators/compiled_serial_ops.h).
+set_source_files_properties(src/integrators/compiled_serial_ops.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -56,6 +56,7 @@
 #include <string>
 
 #include "cranelab/integrator.h"
+#include "compiled_serial_ops.h"
 #include "eigen_dense_solver.h"
 #include "integrator_checks.h"
 
@@ -201,6 +202,9 @@ void ArkodeDirkIntegrator::initialize(OdeSystem& system, double t0, const Eigen:
 
   output_ = N_VMake_Serial(n, output_buffer_.data(), context_);
   dense_ = N_VMake_Serial(n, output_buffer_.data(), context_);
+  // Optimised vector operations, as for CVODE (compiled_serial_ops.h).
+  for (N_Vector v : {output_, dense_})
+    if (v != nullptr) use_compiled_serial_ops(v);
   // fe = nullptr, fi = rhs: the whole right-hand side is treated implicitly (no explicit part).
   if (output_ != nullptr) arkode_ = ARKStepCreate(nullptr, &ArkodeDirkIntegrator::rhs, t0, output_, context_);
   if (output_ == nullptr || dense_ == nullptr || arkode_ == nullptr) {
@@ -214,6 +218,7 @@ void ArkodeDirkIntegrator::initialize(OdeSystem& system, double t0, const Eigen:
         "ARKStepSetTableNum");
   check(ARKStepSStolerances(arkode_, options_.rtol, options_.atol), "ARKStepSStolerances");
   jacobian_ = SUNDenseMatrix(n, n, context_);
+  if (jacobian_ != nullptr) use_compiled_dense_ops(jacobian_);
   linear_solver_ = make_eigen_dense_solver(n, context_);
   if (jacobian_ == nullptr || linear_solver_ == nullptr) {
     free_solver();

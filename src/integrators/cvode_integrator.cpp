@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "compiled_serial_ops.h"
 #include "eigen_dense_solver.h"
 #include "integrator_checks.h"
 
@@ -118,6 +119,10 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
     quadrature_ = N_VMake_Serial(nq, quadrature_buffer_.data(), context_);
     quadrature_dense_ = N_VMake_Serial(nq, quadrature_dense_buffer_.data(), context_);
   }
+  // Optimised vector operations (Debian's SUNDIALS is built without optimisation); the vectors
+  // CVODE clones from these share the table.
+  for (N_Vector v : {output_, dense_, quadrature_, quadrature_dense_})
+    if (v != nullptr) use_compiled_serial_ops(v);
   cvode_ = CVodeCreate(CV_BDF, context_);
   if (output_ == nullptr || dense_ == nullptr || cvode_ == nullptr ||
       (nq > 0 && (quadrature_ == nullptr || quadrature_dense_ == nullptr))) {
@@ -134,6 +139,7 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
     check(CVodeSetQuadErrCon(cvode_, SUNTRUE), "CVodeSetQuadErrCon");
   }
   jacobian_ = SUNDenseMatrix(n, n, context_);
+  if (jacobian_ != nullptr) use_compiled_dense_ops(jacobian_);  // and its clone, CVODE's saved J
   linear_solver_ = make_eigen_dense_solver(n, context_);
   if (jacobian_ == nullptr || linear_solver_ == nullptr) {
     free_solver();
