@@ -767,6 +767,45 @@ TEST(IntegratorComparison, CvodeIntegratesDeclaredQuadraturesOutsideItsNewtonSys
             in_state.evaluations - kQuadratures * in_state.stats.jacobian_evaluations / 2);
 }
 
+// derivative_at_end(), where an integrator offers it, is f(time(), state()) to the bit: the
+// simulator checks the model's validity at each step's end with it instead of evaluating f again.
+// Each method has it at hand after (nearly) every step; CVODE from its quadratures' evaluation,
+// except after a landing on a stop time that it interpolated to.
+TEST(IntegratorComparison, DerivativeAtEndIsTheSystemsRatesAtTheStepsEnd) {
+  for (const IntegratorKind kind : {IntegratorKind::kRk4, IntegratorKind::kDopri5,
+                                    IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4,
+                                    IntegratorKind::kDop853}) {
+    StiffWithQuadratures system(3, true);
+    auto integrator = make_integrator(kind, make_options(1e-7, 1e-9, 1e-4));
+    integrator->initialize(system, 0.0, system.exact(0.0));
+    VectorXd f(system.dimension());
+    long steps = 0, offered = 0;
+    for (double t_stop : {0.37, 2.0 / 3.0, 2.0}) {
+      while (integrator->time() < t_stop) {
+        ASSERT_EQ(integrator->step(t_stop), StepStatus::kOk) << label(kind);
+        ++steps;
+        const VectorXd* rates = integrator->derivative_at_end();
+        if (rates == nullptr) continue;
+        ++offered;
+        system.derivatives(integrator->time(), integrator->state(), f);
+        ASSERT_EQ(rates->size(), f.size());
+        EXPECT_TRUE((rates->array() == f.array()).all())
+            << label(kind) << " at t = " << integrator->time() << ": " << rates->transpose()
+            << " against f = " << f.transpose();
+      }
+      integrator->reinitialize(integrator->time(), integrator->state());
+      // After a restart: nothing, or the rates at the restart state.
+      if (const VectorXd* rates = integrator->derivative_at_end(); rates != nullptr) {
+        system.derivatives(integrator->time(), integrator->state(), f);
+        EXPECT_TRUE((rates->array() == f.array()).all()) << label(kind) << " after a restart";
+      }
+    }
+    std::printf("[ rates end] %s: offered after %ld of %ld steps\n", label(kind).c_str(), offered,
+                steps);
+    EXPECT_GE(offered, steps - 3) << label(kind);  // all but the landings, at most
+  }
+}
+
 // A quadrature's rate that turns non-finite ends the run as kNonFinite, as the state's would, also
 // when CVODES integrates it outside the Newton system (its own failure flags).
 TEST(IntegratorComparison, CvodeReportsANonFiniteQuadratureRate) {

@@ -7,6 +7,7 @@
 #include <cassert>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -98,6 +99,9 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
   x_ = x0;
   rhs_x_ = x0;
   rhs_xdot_.setZero(x0.size());
+  end_y_.setZero(static_cast<Eigen::Index>(feedback_index_.size()));
+  end_rates_.setZero(x0.size());
+  end_time_ = std::numeric_limits<double>::quiet_NaN();
   output_buffer_.resize(n);
   dense_buffer_.resize(n);
   quadrature_buffer_.resize(nq);
@@ -296,7 +300,24 @@ int CvodeIntegrator::rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_da
 
 int CvodeIntegrator::quadrature_rhs(sunrealtype t, N_Vector y, N_Vector yq_dot, void* user_data) {
   auto& self = *static_cast<CvodeIntegrator*>(user_data);
-  return self.evaluate(t, y, yq_dot, self.quadrature_index_);
+  const int flag = self.evaluate(t, y, yq_dot, self.quadrature_index_);
+  // CVODES evaluates the quadratures' rates at the corrected state of each step attempt, so the
+  // last such evaluation of an accepted step is f(t_n, y_n): kept for derivative_at_end().
+  if (flag == 0) {
+    self.end_time_ = t;
+    self.end_y_ = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(y), self.end_y_.size());
+    self.end_rates_ = self.rhs_xdot_;
+  }
+  return flag;
+}
+
+const Eigen::VectorXd* CvodeIntegrator::derivative_at_end() const {
+  // Only if that evaluation was at exactly the state step() returned: not after a landing on a
+  // stop time that CVODE interpolated to, nor after a restart.
+  if (!has_step_ || end_time_ != t_ ||
+      std::memcmp(end_y_.data(), output_buffer_.data(), sizeof(double) * end_y_.size()) != 0)
+    return nullptr;
+  return &end_rates_;
 }
 
 void CvodeIntegrator::on_error(int /*error_code*/, const char* /*module*/, const char* function,

@@ -22,7 +22,8 @@
 // outside the Newton system, so its matrix, LU and solves are of the feedback components only
 // (18 of the 23 states in a rigid sliding-mode loop). They stay under error control with the same
 // rtol and atol (CVodeSetQuadErrCon), as when they were part of the state; their rates cost one
-// more system evaluation per step, at the corrected state. CVODES is CVODE with this module and
+// more system evaluation per step, at the corrected state, which derivative_at_end() hands on to
+// a caller that needs the rates at the step's end. CVODES is CVODE with this module and
 // sensitivities: the same BDF code and flags.
 //
 // Allocation: stages and the RHS wrapper do not allocate, but CVODE's dense difference-quotient
@@ -62,6 +63,9 @@ class CvodeIntegrator final : public Integrator {
   double previous_time() const override { return t_previous_; }
   const Eigen::VectorXd& state() const override { return x_; }
   void interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const override;
+  // With declared quadratures: the system's rates from the quadratures' evaluation at the end of
+  // the step, when step() returned that very state (nullptr after a landing CVODE interpolated).
+  const Eigen::VectorXd* derivative_at_end() const override;
 
   IntegratorStats stats() const override;
 
@@ -108,6 +112,9 @@ class CvodeIntegrator final : public Integrator {
   Eigen::VectorXd quadrature_buffer_;
   mutable Eigen::VectorXd dense_buffer_, quadrature_dense_buffer_;  // interpolate()'s scratch
   Eigen::VectorXd rhs_x_, rhs_xdot_;  // the system's full state and rates inside rhs()
+  // The last quadrature evaluation: its time, feedback state and the system's full rates.
+  Eigen::VectorXd end_y_, end_rates_;
+  double end_time_ = 0.0;
   double t_ = 0.0;
   double t_previous_ = 0.0;
   bool has_step_ = false;
