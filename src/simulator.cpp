@@ -90,7 +90,9 @@ class CraneOde final : public OdeSystem {
  public:
   CraneOde(const CraneModel& model, const InputSource& source, const SegmentClock& clock)
       : model_(model), source_(source), clock_(clock), ws_(model.make_workspace()),
-        qdd_(model.dof()), zdot_scratch_(source.controller_states()) {}
+        qdd_(model.dof()), zdot_scratch_(source.controller_states()) {
+    out_.rates_only = true;  // the rates and the supply y' w; rows come from the Probe
+  }
 
   int dimension() const override {
     return model_.state_size() + 2 +

@@ -37,6 +37,10 @@ struct ControlOutput {
   Eigen::Vector2d passive_output = Eigen::Vector2d::Zero();
   double storage = 0.0;
   DiagnosticVector diagnostics;  // values for diagnostic_names(), resized by the law
+  // Set by the caller: true when it reads only u, zdot and the passive pair (an integrator's
+  // right-hand side, whose supply-rate quadrature is y' w). A law may then skip computing storage
+  // and diagnostics and leave them as they were; everything else is the same to the bit.
+  bool rates_only = false;
 };
 
 struct ChannelName {

@@ -106,8 +106,9 @@ class MuTipController final : public Controller {
     out.u = pt.jacobian.transpose() * tau_c;  // f_hat = J' tau_hat_c
     out.passive_output = s_mu;
     out.passive_input = feedback;  // tau_hat_c - tau_hat_r
-    out.storage = storage(q, qdot, d, rhodot_r, pt.mass);
     zdot_out.head<2>() = zdot;
+    if (out.rates_only) return;
+    out.storage = storage(q, qdot, d, rhodot_r, pt.mass);
 
     const Eigen::Vector2d rho_tilde = model_.payload_position(q) - d.rho.pos;
     // z itself (rho_tilde_mu) is the controller state's own column.

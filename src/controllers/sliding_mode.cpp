@@ -107,6 +107,32 @@ AdaptiveVector pack(const RigidReduction& red, const Eigen::Vector2d& p) {
   return a;
 }
 
+// W a and W' s with W = sliding_regressor(acc_r, vel, rate_u) written out: row i of W holds acc_r'
+// in columns 2i, 2i+1, vel' in 4+2i, 5+2i, rate_u in 8+i and 1 in 10+i, and zeros elsewhere (a
+// dense 2 x 12 product is a call into Eigen's general matrix-vector kernel, most of the law's cost).
+Eigen::Vector2d regressor_times(const Eigen::Vector2d& acc_r, const Eigen::Vector2d& vel,
+                                double rate_u, const AdaptiveVector& a) {
+  Eigen::Vector2d out;
+  for (int i = 0; i < 2; ++i)
+    out(i) = acc_r(0) * a(2 * i) + acc_r(1) * a(2 * i + 1) + vel(0) * a(4 + 2 * i) +
+             vel(1) * a(5 + 2 * i) + rate_u * a(8 + i) + a(10 + i);
+  return out;
+}
+
+AdaptiveVector regressor_transpose_times(const Eigen::Vector2d& acc_r, const Eigen::Vector2d& vel,
+                                         double rate_u, const Eigen::Vector2d& s) {
+  AdaptiveVector out;
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2; ++j) {
+      out(2 * i + j) = acc_r(j) * s(i);
+      out(4 + 2 * i + j) = vel(j) * s(i);
+    }
+    out(8 + i) = rate_u * s(i);
+    out(10 + i) = s(i);
+  }
+  return out;
+}
+
 class SlidingModeController final : public Controller {
  public:
   SlidingModeController(const SlidingModeConfig& config, const CraneParams& design,
@@ -126,6 +152,7 @@ class SlidingModeController final : public Controller {
     states_ = config_.feedforward == SlidingFeedforward::kNone ? 0 : 12;
     if (config_.feedforward == SlidingFeedforward::kFull)
       gamma_inverse_ = config_.gamma.llt().solve(AdaptiveGain::Identity());
+    gamma_diagonal_ = config_.gamma.isDiagonal(0.0);  // exactly: then Gamma v is elementwise
   }
 
   std::string_view name() const override {
@@ -235,7 +262,6 @@ class SlidingModeController final : public Controller {
     const Eigen::Vector2d acc_r = acc_d - (2.0 * lam * ed.array()).matrix() -
                                   (lam * lam * e.array()).matrix() - alpha_ * thetadot -
                                   (lam * alpha_.array()).matrix() * theta;
-    const SlidingRegressor w = sliding_regressor(acc_r, vel, thetadot);
 
     // Feedback u_bar: (4.20) / (4.42), or the boundary layer (4.46).
     Eigen::Vector2d sat = s;
@@ -246,7 +272,7 @@ class SlidingModeController final : public Controller {
     Eigen::Vector2d u_hat = Eigen::Vector2d::Zero(), u_delta = Eigen::Vector2d::Zero();
     switch (config_.feedforward) {
       case SlidingFeedforward::kFull: {
-        u_hat = w * z.head<12>();
+        u_hat = regressor_times(acc_r, vel, thetadot, z.head<12>());
         const bool abs = config_.delta_rate == DeltaRate::kAbsolute;
         const double rt = abs ? std::abs(thetadot) : thetadot;
         const double rp = abs ? std::abs(qdm(1)) : qdm(1);
@@ -259,21 +285,31 @@ class SlidingModeController final : public Controller {
     // U = J_ra0' U_rho (J symmetric); identity in q_a coordinates.
     out.u = jac_ * (u_hat + u_delta + u_bar);
 
-    if (states_ > 0) zdot.head<12>() = -config_.gamma * (w.transpose() * s);
+    if (states_ > 0) {
+      // (4.21)'s adaptation a_hat_dot = -Gamma W' s.
+      const AdaptiveVector wts = regressor_transpose_times(acc_r, vel, thetadot, s);
+      if (gamma_diagonal_)
+        zdot.head<12>() = -(config_.gamma.diagonal().array() * wts.array()).matrix();
+      else
+        zdot.head<12>() = -config_.gamma * wts;
+    }
 
     if (has_passivity_theorem()) {
       out.passive_output = s;
       out.passive_input = u_bar;
+    } else {
+      out.passive_output.setZero();
+      out.passive_input.setZero();
+      out.storage = 0.0;
+    }
+    if (out.rates_only) return;
+    if (has_passivity_theorem()) {
       // V of (4.17) / V_rho of (4.39) as it should read: 1/2 s' M s + 1/2 a_tilde' Gamma^-1 a_tilde,
       // a_tilde = a_hat - a(q, qdot).
       const RigidReduction red = rigid_reduction(design_, qm(1), theta, qdm);
       const Eigen::Matrix2d m = p_.asDiagonal() * red.m_bar * p_.asDiagonal();
       const AdaptiveVector a_tilde = z.head<12>() - pack(red, p_);
       out.storage = 0.5 * s.dot(m * s) + 0.5 * a_tilde.dot(gamma_inverse_ * a_tilde);
-    } else {
-      out.passive_output.setZero();
-      out.passive_input.setZero();
-      out.storage = 0.0;
     }
 
     out.diagnostics.resize(config_.epsilon > 0.0 ? 14 : 12);
@@ -306,6 +342,7 @@ class SlidingModeController final : public Controller {
   Eigen::Vector2d p_;       // diag(jac_^-1)
   Eigen::Vector2d alpha_;   // [alpha, 0]
   int states_ = 12;
+  bool gamma_diagonal_ = true;
   AdaptiveGain gamma_inverse_ = AdaptiveGain::Zero();
 };
 

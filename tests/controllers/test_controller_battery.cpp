@@ -115,6 +115,36 @@ TEST_P(Battery, EvaluationDoesNotAllocate) {
   EXPECT_EQ(law->name(), c.law);  // the scenario key that builds it
 }
 
+// An integrator's right-hand side asks for the rates only (ControlOutput::rates_only): the law
+// may skip its storage and diagnostics but must give the same input, controller rates and passive
+// pair, to the bit.
+TEST_P(Battery, RatesOnlyGivesTheSameRates) {
+  const LawCase& c = GetParam();
+  const Scenario s = parse_scenario(scenario_text(c, ""), "battery.toml");
+  const CraneModel model(s.plant);
+  const auto law = make_controller(s);
+  VectorXd q, qd;
+  initial_state(s, model, q, qd);
+  VectorXd z(law->state_size()), zdot_full(law->state_size()), zdot_rates(law->state_size());
+  law->initialize(0.0, q, qd, z);
+  for (int trial = 0; trial < 5; ++trial) {
+    q(coord::kTheta) = 0.05 * (trial - 2);
+    qd(coord::kXa) = 0.1 * trial;
+    qd(coord::kPhi) = -0.4 * trial;
+    z *= 1.0 + 0.1 * trial;
+    ControlOutput full, rates;
+    rates.rates_only = true;
+    const double t = 0.7 * trial;
+    law->evaluate(t, q, qd, z, zdot_full, full);
+    law->evaluate(t, q, qd, z, zdot_rates, rates);
+    EXPECT_TRUE((rates.u.array() == full.u.array()).all()) << label(c);
+    EXPECT_TRUE((zdot_rates.array() == zdot_full.array()).all()) << label(c);
+    EXPECT_TRUE((rates.passive_input.array() == full.passive_input.array()).all()) << label(c);
+    EXPECT_TRUE((rates.passive_output.array() == full.passive_output.array()).all()) << label(c);
+    EXPECT_EQ(full.diagnostics.size(), static_cast<Eigen::Index>(law->diagnostic_names().size()));
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(AllLaws, Battery, ::testing::ValuesIn(cases()),
                          [](const ::testing::TestParamInfo<LawCase>& info) {
                            return fmt::format("{}_N{}", info.param.law, info.param.modes);

@@ -819,6 +819,40 @@ TEST(SlidingModeLaw, ExperimentalLawWithGravityAdaptation) {
   }
 }
 
+// The adaptation (4.21) / (4.43), a_hat_dot = -Gamma W' s, against the regressor formed here, for
+// a diagonal Gamma (the law's elementwise path) and a full symmetric positive definite one.
+TEST(SlidingModeLaw, AdaptationIsMinusGammaRegressorTransposeS) {
+  const CraneParams p = section_3_4_rigid();
+  std::mt19937 rng(kSeed + 9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  AdaptiveGain full;
+  for (int i = 0; i < 12; ++i)
+    for (int j = 0; j < 12; ++j) full(i, j) = u(rng);
+  full = full * full.transpose() + 0.5 * AdaptiveGain::Identity();
+  AdaptiveGain diagonal = AdaptiveGain::Zero();
+  for (int i = 0; i < 12; ++i) diagonal(i, i) = 0.5 + 3.0 * (1.0 + u(rng));
+  for (const auto coords : {SlidingCoordinates::kQa, SlidingCoordinates::kRhoA}) {
+    for (const AdaptiveGain* gamma : {&diagonal, &full}) {
+      SlidingModeConfig c = thesis_config();
+      c.coordinates = coords;
+      c.gamma = *gamma;
+      const auto law = make(c, p);
+      for (int trial = 0; trial < 20; ++trial) {
+        const State x = random_state(rng);
+        AdaptiveVector z;
+        for (int k = 0; k < 12; ++k) z(k) = 100.0 * u(rng);
+        AdaptiveVector zdot;
+        run(*law, x, z, &zdot);
+        const Surface sf = surface(c, p, x);
+        const AdaptiveVector expected =
+            -*gamma * (sliding_regressor(sf.acc_r, sf.vel, x.qd(2)).transpose() * sf.s);
+        EXPECT_LE((zdot - expected).norm(), kAlgebraTol * (gamma->norm() * expected.norm() + 1.0))
+            << (gamma == &full ? "full" : "diagonal") << " Gamma, trial " << trial;
+      }
+    }
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // States, initial estimate, plant size, validation, allocation
 
