@@ -28,7 +28,8 @@ add_library(cranelab
   src/integrators/dop853.cpp
   src/integrators/cvode_integrator.cpp
   src/integrators/arkode_integrator.cpp
-  src/integrators/eigen_dense_solver.cpp
+  src/integrators/dense_lu.cpp
+  src/integrators/dense_lu_solver.cpp
   src/integrators/compiled_serial_ops.cpp
   src/integrators/integrator_factory.cpp
   src/input_signal.cpp

@@ -73,9 +73,9 @@ set_tests_properties(analyze_cli_test PROPERTIES TIMEOUT 600 ENVIRONMENT PYTHON=
 add_test(NAME sweep_cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep/sweep_cli_test.sh
          $<TARGET_FILE:cranelab_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(sweep_cli_test PROPERTIES TIMEOUT 300)
-cranelab_add_test(test_eigen_dense_solver test_eigen_dense_solver.cpp)
-target_include_directories(test_eigen_dense_solver PRIVATE ${PROJECT_SOURCE_DIR}/src/integrators)
-target_link_libraries(test_eigen_dense_solver PRIVATE SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
+cranelab_add_test(test_dense_lu_solver test_dense_lu_solver.cpp)
+target_include_directories(test_dense_lu_solver PRIVATE ${PROJECT_SOURCE_DIR}/src/integrators)
+target_link_libraries(test_dense_lu_solver PRIVATE SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)
 cranelab_add_test(test_compiled_serial_ops test_compiled_serial_ops.cpp)
 target_include_directories(test_compiled_serial_ops PRIVATE ${PROJECT_SOURCE_DIR}/src/integrators)
 target_link_libraries(test_compiled_serial_ops PRIVATE SUNDIALS::cvodes SUNDIALS::nvecserial SUNDIALS::sunmatrixdense SUNDIALS::sunlinsoldense)

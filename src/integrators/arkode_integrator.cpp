@@ -57,7 +57,7 @@
 
 #include "cranelab/integrator.h"
 #include "compiled_serial_ops.h"
-#include "eigen_dense_solver.h"
+#include "dense_lu_solver.h"
 #include "integrator_checks.h"
 
 namespace cranelab {
@@ -219,7 +219,7 @@ void ArkodeDirkIntegrator::initialize(OdeSystem& system, double t0, const Eigen:
   check(ARKStepSStolerances(arkode_, options_.rtol, options_.atol), "ARKStepSStolerances");
   jacobian_ = SUNDenseMatrix(n, n, context_);
   if (jacobian_ != nullptr) use_compiled_dense_ops(jacobian_);
-  linear_solver_ = make_eigen_dense_solver(n, context_);
+  linear_solver_ = make_dense_lu_solver(n, context_);
   if (jacobian_ == nullptr || linear_solver_ == nullptr) {
     free_solver();
     throw std::runtime_error("arkode_dirk: could not allocate the dense linear solver");

@@ -13,7 +13,7 @@
 #include <string>
 
 #include "compiled_serial_ops.h"
-#include "eigen_dense_solver.h"
+#include "dense_lu_solver.h"
 #include "integrator_checks.h"
 
 namespace cranelab {
@@ -144,7 +144,7 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
   }
   jacobian_ = SUNDenseMatrix(n, n, context_);
   if (jacobian_ != nullptr) use_compiled_dense_ops(jacobian_);  // and its clone, CVODE's saved J
-  linear_solver_ = make_eigen_dense_solver(n, context_);
+  linear_solver_ = make_dense_lu_solver(n, context_);
   if (jacobian_ == nullptr || linear_solver_ == nullptr) {
     free_solver();
     throw std::runtime_error("cvode: could not allocate the dense linear solver");

@@ -46,7 +46,7 @@ void Rodas4Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
   g_block_.setZero(nf, nf);
   block_rhs_.setZero(nf);
   block_k_.setZero(nf);
-  lu_ = Eigen::PartialPivLU<Eigen::MatrixXd>(nf);
+  lu_ = DenseLu(nf);
   stats_ = {};
   steps_since_initialize_ = 0;
   h_ = 0.0;
@@ -93,7 +93,8 @@ void Rodas4Integrator::build_jacobian() {
 void Rodas4Integrator::solve(Eigen::VectorXd& r, Eigen::VectorXd& k) {
   const int nf = static_cast<int>(feedback_.size());
   for (int a = 0; a < nf; ++a) block_rhs_(a) = r(feedback_[a]);
-  block_k_.noalias() = lu_.solve(block_rhs_);
+  block_k_ = block_rhs_;
+  lu_.solve_in_place(block_k_);
   for (int a = 0; a < nf; ++a) k(feedback_[a]) = block_k_(a);
   // Quadrature rows: (1 / (h gamma)) k_q - J_qF k_F = r_q.
   for (const int q : quadrature_) {
@@ -108,9 +109,9 @@ double Rodas4Integrator::attempt(double h, double t_new) {
     for (int a = 0; a < nf; ++a) g_block_(a, b) = -jacobian_(feedback_[a], b);
     g_block_(b, b) += gamma_h_inverse_;
   }
-  lu_.compute(g_block_);
-  // A (numerically) singular G shows as a non-finite or huge solution below; PartialPivLU does
-  // not report singularity itself.
+  lu_.factor(g_block_);
+  // A singular G (a zero pivot) shows as a non-finite solution below, a nearly singular one as a
+  // huge error: both are rejections.
   for (int i = 0; i < kStages; ++i) {
     const Eigen::VectorXd* f = &f0_;
     if (i > 0) {

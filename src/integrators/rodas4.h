@@ -32,9 +32,9 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <Eigen/LU>
 
 #include "cranelab/integrator.h"
+#include "dense_lu.h"
 #include "rodas4_tableau.h"
 
 namespace cranelab {
@@ -94,7 +94,7 @@ class Rodas4Integrator final : public Integrator {
   Eigen::VectorXd k_[kStages];
   Eigen::MatrixXd jacobian_;     // n x n_feedback: df/dx at the feedback columns
   Eigen::MatrixXd g_block_;      // G restricted to the feedback states
-  Eigen::PartialPivLU<Eigen::MatrixXd> lu_;
+  DenseLu lu_;
   Eigen::VectorXd block_rhs_, block_k_;
   // Dense output: the step's end values and slopes.
   Eigen::VectorXd dense_x0_, dense_f0_, dense_x1_, dense_f1_;

@@ -1,18 +1,19 @@
-#include "eigen_dense_solver.h"
+#include "dense_lu_solver.h"
 
 #include <nvector/nvector_serial.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
-#include <Eigen/LU>
+#include <Eigen/Core>
 #include <new>
+
+#include "dense_lu.h"
 
 namespace cranelab {
 namespace {
 
 struct Content {
-  explicit Content(Eigen::Index n) : lu(n), scratch(n) {}
-  Eigen::PartialPivLU<Eigen::MatrixXd> lu;
-  Eigen::VectorXd scratch;  // for a solve whose x and b are the same vector
+  explicit Content(Eigen::Index n) : lu(n) {}
+  DenseLu lu;
   sunindextype last_flag = 0;
 };
 
@@ -28,31 +29,25 @@ int initialize(SUNLinearSolver s) {
 int setup(SUNLinearSolver s, SUNMatrix a) {
   Content& c = content(s);
   const sunindextype n = SUNDenseMatrix_Columns(a);
-  if (n != c.lu.rows() || SUNDenseMatrix_Rows(a) != n) return c.last_flag = SUNLS_ILL_INPUT;
-  c.lu.compute(Eigen::Map<const Eigen::MatrixXd>(SUNDenseMatrix_Data(a), n, n));
+  if (n != c.lu.size() || SUNDenseMatrix_Rows(a) != n) return c.last_flag = SUNLS_ILL_INPUT;
+  const Eigen::Index zero_pivot =
+      c.lu.factor(Eigen::Map<const Eigen::MatrixXd>(SUNDenseMatrix_Data(a), n, n));
   // SUNLinSol_Dense's convention: the (1-based) column of the first zero pivot, a positive,
   // recoverable flag; the integrator then retries with a smaller step.
-  const auto& u = c.lu.matrixLU();
-  for (sunindextype j = 0; j < n; ++j) {
-    if (u(j, j) == 0.0) {
-      c.last_flag = j + 1;
-      return SUNLS_LUFACT_FAIL;
-    }
+  if (zero_pivot >= 0) {
+    c.last_flag = zero_pivot + 1;
+    return SUNLS_LUFACT_FAIL;
   }
   return c.last_flag = SUNLS_SUCCESS;
 }
 
 int solve(SUNLinearSolver s, SUNMatrix /*a*/, N_Vector x, N_Vector b, realtype /*tol*/) {
   Content& c = content(s);
-  const Eigen::Index n = c.lu.rows();
+  const Eigen::Index n = c.lu.size();
   Eigen::Map<Eigen::VectorXd> xv(N_VGetArrayPointer(x), n);
-  const Eigen::Map<const Eigen::VectorXd> bv(N_VGetArrayPointer(b), n);
-  if (xv.data() == bv.data()) {
-    c.scratch = bv;
-    xv = c.lu.solve(c.scratch);
-  } else {
-    xv = c.lu.solve(bv);
-  }
+  if (N_VGetArrayPointer(x) != N_VGetArrayPointer(b))
+    xv = Eigen::Map<const Eigen::VectorXd>(N_VGetArrayPointer(b), n);
+  c.lu.solve_in_place(xv);
   return c.last_flag = SUNLS_SUCCESS;
 }
 
@@ -68,7 +63,7 @@ int free_solver(SUNLinearSolver s) {
 
 }  // namespace
 
-SUNLinearSolver make_eigen_dense_solver(long n, SUNContext context) {
+SUNLinearSolver make_dense_lu_solver(long n, SUNContext context) {
   SUNLinearSolver s = SUNLinSolNewEmpty(context);
   if (s == nullptr) return nullptr;
   s->content = new (std::nothrow) Content(n);

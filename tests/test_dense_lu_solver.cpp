@@ -1,7 +1,9 @@
-// The Eigen LU behind CVODE's and ARKODE's Newton iterations
-// (src/integrators/eigen_dense_solver.h), checked against SUNDIALS' own dense solver on the same
-// matrices: the same solution to round-off, the same zero-pivot convention, an in-place solve, and
-// no heap allocation per setup or solve.
+// The LU behind CVODE's, ARKODE's and rodas4's Newton iterations (src/integrators/dense_lu.h)
+// against Eigen's PartialPivLU: the same factors to the bit where Eigen runs the same unblocked
+// algorithm (n <= 16), the same solutions to round-off above; and its SUNDIALS wrapper
+// (src/integrators/dense_lu_solver.h) against SUNDIALS' own dense solver on the same matrices: the
+// same solution to round-off, the same zero-pivot convention, an in-place solve, and no heap
+// allocation per setup or solve.
 #include <gtest/gtest.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -9,15 +11,18 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <Eigen/Dense>
+#include <cmath>
 #include <limits>
 #include <random>
 
 #include "allocation_counter.h"
-#include "eigen_dense_solver.h"
+#include "dense_lu.h"
+#include "dense_lu_solver.h"
 
 namespace {
 
-using cranelab::make_eigen_dense_solver;
+using cranelab::DenseLu;
+using cranelab::make_dense_lu_solver;
 
 // Owns the SUNDIALS objects of one n x n system: a context, a dense matrix, two vectors and the
 // solver under test.
@@ -28,7 +33,7 @@ class DenseSystem {
     a_ = SUNDenseMatrix(n, n, context_);
     x_ = N_VNew_Serial(n, context_);
     b_ = N_VNew_Serial(n, context_);
-    solver_ = make_eigen_dense_solver(n, context_);
+    solver_ = make_dense_lu_solver(n, context_);
   }
   ~DenseSystem() {
     SUNLinSolFree(solver_);
@@ -67,7 +72,72 @@ Eigen::MatrixXd newton_matrix(int n, std::mt19937& rng) {
   return Eigen::MatrixXd::Identity(n, n) - 1e-3 * j;
 }
 
-TEST(EigenDenseSolver, SolvesAsSundialsDenseSolverDoes) {
+// Up to n = 16 Eigen factors with its unblocked algorithm, which DenseLu is: the same pivots and
+// the same packed L and U, bit for bit. Above, Eigen blocks; the factors then agree to round-off.
+TEST(DenseLu, FactorsAsEigensPartialPivLu) {
+  std::mt19937 rng(21);
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (const int n : {1, 2, 5, 16, 17, 18, 23, 40}) {
+    DenseLu lu(n);
+    for (int trial = 0; trial < 10; ++trial) {
+      const Eigen::MatrixXd m = newton_matrix(n, rng);
+      ASSERT_EQ(lu.factor(m), -1);
+      const Eigen::PartialPivLU<Eigen::MatrixXd> ref(m);
+      // Row k was swapped with transpositions()(k) at step k: P of P A = L U, as Eigen forms it.
+      Eigen::PermutationMatrix<Eigen::Dynamic> p;
+      p = Eigen::Transpositions<Eigen::Dynamic>(lu.transpositions());
+      EXPECT_EQ(p.indices(), ref.permutationP().indices()) << "n = " << n;
+      if (n <= 16) {
+        EXPECT_TRUE((lu.packed().array() == ref.matrixLU().array()).all()) << "n = " << n;
+      } else {
+        EXPECT_LE((lu.packed() - ref.matrixLU()).norm(), 100.0 * n * eps * m.norm() * m.inverse().norm() *
+                                                              ref.matrixLU().norm())
+            << "n = " << n;
+      }
+    }
+  }
+}
+
+// Solutions are backward stable, as Eigen's, and agree with them to cond(A) eps.
+TEST(DenseLu, SolvesAsEigenDoes) {
+  std::mt19937 rng(22);
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (const int n : {1, 3, 8, 18, 23, 40}) {
+    DenseLu lu(n);
+    for (int trial = 0; trial < 10; ++trial) {
+      const Eigen::MatrixXd m = newton_matrix(n, rng);
+      const Eigen::VectorXd rhs = Eigen::VectorXd::Random(n);
+      lu.factor(m);
+      Eigen::VectorXd x = rhs;
+      lu.solve_in_place(x);
+      const Eigen::VectorXd xr = m.partialPivLu().solve(rhs);
+      const double cond = m.norm() * m.inverse().norm();
+      EXPECT_LE((m * x - rhs).norm(), 20.0 * n * eps * m.norm() * x.norm()) << "n = " << n;
+      EXPECT_LE((x - xr).norm(), 20.0 * n * cond * eps * xr.norm()) << "n = " << n;
+    }
+  }
+}
+
+// A zero pivot is reported with its column; a solve with that factor is not finite (rodas4 then
+// rejects the step), and a later regular matrix factors again normally.
+TEST(DenseLu, ZeroPivotIsReportedAndPoisonsTheSolve) {
+  const int n = 6;
+  DenseLu lu(n);
+  Eigen::MatrixXd m = Eigen::MatrixXd::Random(n, n) + 4.0 * Eigen::MatrixXd::Identity(n, n);
+  m.col(3).setZero();
+  EXPECT_EQ(lu.factor(m), 3);
+  Eigen::VectorXd x = Eigen::VectorXd::Ones(n);
+  lu.solve_in_place(x);
+  EXPECT_FALSE(x.allFinite());
+  m.col(3).setRandom();
+  m(3, 3) += 4.0;
+  EXPECT_EQ(lu.factor(m), -1);
+  x.setOnes();
+  lu.solve_in_place(x);
+  EXPECT_LE((m * x - Eigen::VectorXd::Ones(n)).norm(), 1e-13);
+}
+
+TEST(DenseLuSolver, SolvesAsSundialsDenseSolverDoes) {
   std::mt19937 rng(12);
   for (const int n : {1, 3, 6, 18, 23}) {
     DenseSystem sys(n);
@@ -107,7 +177,7 @@ TEST(EigenDenseSolver, SolvesAsSundialsDenseSolverDoes) {
   }
 }
 
-TEST(EigenDenseSolver, SolvesInPlaceWhenXIsB) {
+TEST(DenseLuSolver, SolvesInPlaceWhenXIsB) {
   std::mt19937 rng(3);
   const int n = 18;
   DenseSystem sys(n);
@@ -122,7 +192,7 @@ TEST(EigenDenseSolver, SolvesInPlaceWhenXIsB) {
   EXPECT_LE((Eigen::VectorXd(sys.b()) - expected).norm(), 1e-12 * expected.norm());
 }
 
-TEST(EigenDenseSolver, ZeroPivotIsARecoverableFailureNamingTheColumnAsSundialsDoes) {
+TEST(DenseLuSolver, ZeroPivotIsARecoverableFailureNamingTheColumnAsSundialsDoes) {
   const int n = 5;
   DenseSystem sys(n);
   SUNMatrix a_ref = SUNDenseMatrix(n, n, sys.context());
@@ -146,7 +216,7 @@ TEST(EigenDenseSolver, ZeroPivotIsARecoverableFailureNamingTheColumnAsSundialsDo
   SUNMatDestroy(a_ref);
 }
 
-TEST(EigenDenseSolver, SetupAndSolveDoNotAllocate) {
+TEST(DenseLuSolver, SetupAndSolveDoNotAllocate) {
   std::mt19937 rng(5);
   const int n = 23;
   DenseSystem sys(n);
