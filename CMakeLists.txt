@@ -53,7 +53,10 @@ target_compile_features(cranelab PUBLIC cxx_std_20)
 # -Wmaybe-uninitialized: GCC 12 false positives inside Eigen's small products.
 # -fno-semantic-interposition: the library is built position independent for the Python module;
 # this keeps GCC inlining across its own functions as in a non-PIC build.
-target_compile_options(cranelab PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized -fno-semantic-interposition)
+# -fno-math-errno: nothing reads errno, so sqrt is one instruction and sin/cos of one angle can
+# merge; results are unchanged (errno is the only difference).
+target_compile_options(cranelab PRIVATE -Wall -Wextra -Wpedantic -Wno-maybe-uninitialized -fno-semantic-interposition
+                                        -fno-math-errno)
 # toml++ is public: cranelab/scenario_table.h builds scenarios from parsed tables.
 target_link_libraries(cranelab
   PUBLIC Eigen3::Eigen tomlplusplus::tomlplusplus

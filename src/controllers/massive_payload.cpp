@@ -37,8 +37,8 @@ void MassivePayload::rigid_terms(const VectorRef& q, const VectorRef& qdot, Rigi
     const auto qe = q.tail(n);
     l1q = lambda1_.dot(qe);
     l2q = lambda2_.dot(qe);
-    q11q = qe.dot(lambda11_ * qe);
-    q33q = qe.dot(lambda33_ * qe);
+    q11q = qe.dot(lambda11_.lazyProduct(qe));  // coefficient-wise: no matrix-vector kernel call
+    q33q = qe.dot(lambda33_.lazyProduct(qe));
   }
   const double a1 = m2_ + mu_ * (l + l1q);  // from M12 = r s A_1
   const double a2 = m2_ + mu_ * (l + l2q);  // dM13/dphi = r c A_2, and the weight in G_r
@@ -71,11 +71,15 @@ void MassivePayload::rigid_terms(const VectorRef& q, const VectorRef& qdot, Rigi
 
 void MassivePayload::payload_terms(const RigidTerms& rigid, double theta, double theta_dot,
                                    PayloadTerms& out) const {
-  out.jacobian = rigid_jacobian(r_, theta);
-  out.jacobian_inverse = rigid_jacobian_inverse(r_, theta);
+  // rigid_jacobian, rigid_jacobian_inverse and rigid_jacobian_rate with one sin and cos.
+  const double s = std::sin(theta), c = std::cos(theta);
+  out.jacobian << 1.0, r_ * s, 0.0, -r_ * c;
+  out.jacobian_inverse << 1.0, std::tan(theta), 0.0, -1.0 / (r_ * c);
+  Eigen::Matrix2d jacobian_rate;
+  jacobian_rate << 0.0, r_ * c * theta_dot, 0.0, r_ * s * theta_dot;
   const Eigen::Matrix2d& ji = out.jacobian_inverse;
   // d(J^-1)/dt = -J^-1 Jdot J^-1.
-  out.jacobian_inverse_rate = -ji * rigid_jacobian_rate(r_, theta, theta_dot) * ji;
+  out.jacobian_inverse_rate = -ji * jacobian_rate * ji;
   const Eigen::Matrix2d& dji = out.jacobian_inverse_rate;
   out.mass = ji.transpose() * rigid.mass * ji;
   out.mass_rate = dji.transpose() * rigid.mass * ji + ji.transpose() * rigid.mass_rate * ji +

@@ -79,10 +79,20 @@ void PayloadJacobians::scaled_flex_rate(const VectorRef& q, const VectorRef& qdo
 
 Eigen::Vector2d PayloadJacobians::mu_tip_rate(const VectorRef& q, const VectorRef& qdot, double mu,
                                               FlexJacobianForm form) const {
-  assert(qdot.size() == 3 + modes());
-  FlexJacobian jf;
-  scaled_flex(q, mu, form, jf);
-  return rigid(q) * qdot.head<2>() + jf * qdot.tail(1 + modes());
+  assert(q.size() == 3 + modes() && qdot.size() == 3 + modes());
+  // rigid(q) qdot_a + scaled_flex(q) [thetadot, q_e_dot] written out, with one sin and cos (the
+  // product with the dynamic-width FlexJacobian is a call into Eigen's matrix-vector kernel).
+  const int n = modes();
+  const double s = std::sin(q(2)), c = std::cos(q(2));
+  const double stretch = tip_stretch(q);
+  const double arm = form == FlexJacobianForm::kConsistent
+                         ? mu * (radius_ * q(1) - length_ - stretch)
+                         : radius_ * q(1) - mu * (length_ + stretch);
+  double tip_rate = 0.0;  // Psi_l q_e_dot
+  for (int k = 0; k < n; ++k) tip_rate += psi_tip_(k) * qdot(3 + k);
+  const double thd = qdot(2), phid = qdot(1);
+  return {qdot(0) + radius_ * s * phid + c * arm * thd - mu * s * tip_rate,
+          -radius_ * c * phid + s * arm * thd + mu * c * tip_rate};
 }
 
 }  // namespace cranelab
