@@ -119,7 +119,7 @@ class Kernel final : public DynamicsKernel {
   };
 
   void terms(const double* q, Terms& t) const {
-    const Eigen::Map<const Vec> qe(q + 3, n_);
+    const Eigen::Map<const Vec> qe(q + 3, n());
     t.s = std::sin(q[2]);
     t.c = std::cos(q[2]);
     t.l = p_.L - p_.r * q[1];
@@ -153,18 +153,18 @@ class Kernel final : public DynamicsKernel {
     m(1, 2) = 0.0;
     m(2, 2) = m2 * t.p_l * t.p_l + mu * (l * l * l / 3.0 + 2.0 * l * l * t.l21q + l * t.q22q);
     if (has_modes()) {
-      m.block(0, 3, 1, n_) = -t.s * (tip_load_ + (mu * l) * l2_);
-      m.block(1, 3, 1, n_) = -r * (tip_load_ + mu * (l * l2_ + t.qe_l12));
-      m.block(2, 3, 1, n_).setZero();
-      m.bottomRightCorner(n_, n_) = m44_const_ + (mu * l) * l22_;
+      m.block(0, 3, 1, n()) = -t.s * (tip_load_ + (mu * l) * l2_);
+      m.block(1, 3, 1, n()) = -r * (tip_load_ + mu * (l * l2_ + t.qe_l12));
+      m.block(2, 3, 1, n()).setZero();
+      m.bottomRightCorner(n(), n()) = m44_const_ + (mu * l) * l22_;
     }
-    for (int j = 0; j < 3 + n_; ++j)
-      for (int i = j + 1; i < 3 + n_; ++i) m(i, j) = m(j, i);
+    for (int j = 0; j < 3 + n(); ++j)
+      for (int i = j + 1; i < 3 + n(); ++i) m(i, j) = m(j, i);
   }
 
   template <class Out>
   void fill_mass_rate(const Terms& t, const double* qdp, Out& md) const {
-    const Eigen::Map<const Vec> qed(qdp + 3, n_);
+    const Eigen::Map<const Vec> qed(qdp + 3, n());
     const double r = p_.r, m2 = p_.m2, mu = p_.mu, l = t.l;
     const double ld = -r * qdp[1], thd = qdp[2];
     const double l1qd = l1_.dot(qed), l2qd = l2_.dot(qed), l21qd = l21_.dot(qed);
@@ -179,13 +179,13 @@ class Kernel final : public DynamicsKernel {
                mu * (l * l * ld + 4.0 * l * ld * t.l21q + 2.0 * l * l * l21qd + ld * t.q22q +
                      2.0 * l * qed.dot(t.l22q));
     if (has_modes()) {
-      md.block(0, 3, 1, n_) = (-t.c * thd) * (tip_load_ + (mu * l) * l2_) - (t.s * mu * ld) * l2_;
-      md.block(1, 3, 1, n_) = (-r * mu) * (ld * l2_ + qed.transpose() * l12_);
-      md.block(2, 3, 1, n_).setZero();
-      md.bottomRightCorner(n_, n_) = (mu * ld) * l22_;
+      md.block(0, 3, 1, n()) = (-t.c * thd) * (tip_load_ + (mu * l) * l2_) - (t.s * mu * ld) * l2_;
+      md.block(1, 3, 1, n()) = (-r * mu) * (ld * l2_ + qed.transpose() * l12_);
+      md.block(2, 3, 1, n()).setZero();
+      md.bottomRightCorner(n(), n()) = (mu * ld) * l22_;
     }
-    for (int j = 0; j < 3 + n_; ++j)
-      for (int i = j + 1; i < 3 + n_; ++i) md(i, j) = md(j, i);
+    for (int j = 0; j < 3 + n(); ++j)
+      for (int i = j + 1; i < 3 + n(); ++i) md(i, j) = md(j, i);
   }
 
   // The second derivative of M along v and w: M2(v, w) = sum_ij d^2M/dq_i dq_j v_i w_j, i.e. the
@@ -194,7 +194,7 @@ class Kernel final : public DynamicsKernel {
   // rows M2j, M44 are affine in q_e and l, so their mixed terms vanish except where written.
   template <class Out>
   void fill_mass_second_rate(const Terms& t, const double* vp, const double* wp, Out& out) const {
-    const Eigen::Map<const Vec> ve(vp + 3, n_), we(wp + 3, n_);
+    const Eigen::Map<const Vec> ve(vp + 3, n()), we(wp + 3, n());
     const double r = p_.r, m2 = p_.m2, mu = p_.mu, l = t.l, s = t.s, c = t.c;
     const double lv = -r * vp[1], thv = vp[2], lw = -r * wp[1], thw = wp[2];
     const double l1v = l1_.dot(ve), l2v = l2_.dot(ve), l21v = l21_.dot(ve), plv = lv + psi_.dot(ve);
@@ -214,11 +214,11 @@ class Kernel final : public DynamicsKernel {
                 mu * (2.0 * l * lw * lv + 4.0 * lw * lv * t.l21q + 4.0 * l * lv * l21w + 4.0 * l * lw * l21v +
                       2.0 * (lv * w22q + lw * v22q) + 2.0 * l * v22w);
     if (has_modes()) {
-      out.block(0, 3, 1, n_) = (s * thw * thv) * (tip_load_ + (mu * l) * l2_) -
+      out.block(0, 3, 1, n()) = (s * thw * thv) * (tip_load_ + (mu * l) * l2_) -
                                (c * mu * (thv * lw + thw * lv)) * l2_;
     }
-    for (int j = 0; j < 3 + n_; ++j)
-      for (int i = j + 1; i < 3 + n_; ++i) out(i, j) = out(j, i);
+    for (int j = 0; j < 3 + n(); ++j)
+      for (int i = j + 1; i < 3 + n(); ++i) out(i, j) = out(j, i);
   }
 
   // f_non of (2.6).
@@ -227,12 +227,12 @@ class Kernel final : public DynamicsKernel {
       rigid_forces(t, qdp, f);
       return;
     }
-    const Eigen::Map<const Vec> qe(q + 3, n_), qed(qdp + 3, n_);
-    const Eigen::Map<const VecD> qd(qdp, 3 + n_);
+    const Eigen::Map<const Vec> qe(q + 3, n()), qed(qdp + 3, n());
+    const Eigen::Map<const VecD> qd(qdp, 3 + n());
     const double r = p_.r, m2 = p_.m2, mu = p_.mu, g = p_.g, l = t.l, s = t.s, c = t.c;
     const double xd = qdp[0], phd = qdp[1], thd = qdp[2];
 
-    MatD md(3 + n_, 3 + n_);
+    MatD md(3 + n(), 3 + n());
     fill_mass_rate(t, qdp, md);
     f.noalias() = -md * qd;
 
@@ -252,7 +252,7 @@ class Kernel final : public DynamicsKernel {
     f(1) += -r * dt_dl - 0.5 * p_.ea * r * qe.dot(l33q) / (l * l) - g * r * c * (m2 + mu * (l + t.l2q));
     f(2) += dt_dth - g * s * gp;
     if (has_modes()) {
-      auto fe = f.tail(n_);
+      auto fe = f.tail(n());
       fe += (xd * phd * r * s * mu) * l1_.transpose();
       fe += (g * c - xd * thd * c) * tip_span.transpose();
       fe += (phd * phd * r * r * mu) * (l1_.transpose() + t.l11q / l);
@@ -304,31 +304,31 @@ class Kernel final : public DynamicsKernel {
   void nonlinear_forces(const double* q, const double* qd, double* f) const override {
     Terms t;
     terms(q, t);
-    VecD fv(3 + n_);
+    VecD fv(3 + n());
     forces(t, q, qd, fv);
-    Eigen::Map<VecD>(f, 3 + n_) = fv;
+    Eigen::Map<VecD>(f, 3 + n()) = fv;
   }
   void forward_dynamics(const double* q, const double* qdp, const double* u, double* qdd,
                         double* kinetic) const override {
     Terms t;
     terms(q, t);
-    VecD rhs(3 + n_);
+    VecD rhs(3 + n());
     forces(t, q, qdp, rhs);
     rhs(0) += u[0];
     rhs(1) += u[1];
     rhs(2) -= p_.c_theta * qdp[2];
     if (has_modes()) {
-      const Eigen::Map<const Vec> qe(q + 3, n_), qed(qdp + 3, n_);
-      rhs.tail(n_).noalias() -= dee_ * qed;
-      rhs.tail(n_).noalias() -= (p_.ea / t.l) * (l33_ * qe);
+      const Eigen::Map<const Vec> qe(q + 3, n()), qed(qdp + 3, n());
+      rhs.tail(n()).noalias() -= dee_ * qed;
+      rhs.tail(n()).noalias() -= (p_.ea / t.l) * (l33_ * qe);
     }
-    MatD m(3 + n_, 3 + n_);
+    MatD m(3 + n(), 3 + n());
     fill_mass(t, m);
     if (kinetic != nullptr) {  // before the solve overwrites m with its factor
-      const Eigen::Map<const VecD> qd(qdp, 3 + n_);
+      const Eigen::Map<const VecD> qd(qdp, 3 + n());
       *kinetic = 0.5 * qd.dot(m * qd);
     }
-    Eigen::Map<VecD> out(qdd, 3 + n_);
+    Eigen::Map<VecD> out(qdd, 3 + n());
     bool positive_definite;
     if constexpr (N == 0) {
       positive_definite = rigid_solve(m, rhs);
@@ -350,17 +350,23 @@ class Kernel final : public DynamicsKernel {
   double kinetic_energy(const double* q, const double* qdp) const override {
     Terms t;
     terms(q, t);
-    MatD m(3 + n_, 3 + n_);
+    MatD m(3 + n(), 3 + n());
     fill_mass(t, m);
-    const Eigen::Map<const VecD> qd(qdp, 3 + n_);
+    const Eigen::Map<const VecD> qd(qdp, 3 + n());
     return 0.5 * qd.dot(m * qd);
   }
 
  private:
+  // The number of modes, a compile-time constant for the fixed sizes (so the loops and blocks over
+  // modes have known bounds and unroll); n_ for Eigen::Dynamic.
+  int n() const {
+    if constexpr (T::kFixed) return N;
+    else return n_;
+  }
   // Compile-time false for N = 0, so the mode blocks vanish instead of indexing past 3x3.
   bool has_modes() const {
     if constexpr (N == 0) return false;
-    else return n_ > 0;
+    else return n() > 0;
   }
   KernelParams p_;
   int n_;
