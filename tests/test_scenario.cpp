@@ -227,6 +227,9 @@ std::vector<KeyCase> all_key_cases() {
   c.push_back({"[simulation]", "cvode_max_order", "3",
                [](S s) { return s.simulation.integrator_options.cvode_max_order == 3; }, "6",
                "6 is out of range; allowed: integer 1..5"});
+  c.push_back({"[simulation]", "cvode_stability_limit_detection", "false",
+               [](S s) { return !s.simulation.integrator_options.cvode_stability_limit_detection; },
+               "1", "expected a boolean"});
   c.push_back({"[simulation]", "min_hoist_length", "0.5",
                [](S s) { return s.simulation.min_hoist_length == 0.5; }, "5",
                "5 [m] is out of range; allowed: (0, 5)"});
@@ -409,6 +412,20 @@ TEST(Scenario, DefaultsAreTheStructDefaults) {
   EXPECT_EQ(s.output.directory, "out/test");
   EXPECT_EQ(s.name, "test");
   EXPECT_EQ(s.source, kFile);
+}
+
+// BDF stability-limit detection guards against the axial modes: on by default with modes, off for
+// the rigid cable; either can be set explicitly.
+TEST(Scenario, StabilityLimitDetectionDefaultsToHavingModes) {
+  const auto detection = [](const std::string& text) {
+    return parse(text).simulation.integrator_options.cvode_stability_limit_detection;
+  };
+  EXPECT_TRUE(detection("[plant]\nmodes = 2\n[simulation]\nduration = 1\n"));
+  EXPECT_FALSE(detection("[plant]\nmodes = 0\n[simulation]\nduration = 1\n"));
+  EXPECT_TRUE(detection(
+      "[plant]\nmodes = 0\n[simulation]\nduration = 1\ncvode_stability_limit_detection = true\n"));
+  EXPECT_FALSE(detection(
+      "[plant]\nmodes = 2\n[simulation]\nduration = 1\ncvode_stability_limit_detection = false\n"));
 }
 
 TEST(Scenario, DurationIsRequired) {

@@ -51,6 +51,10 @@ struct IntegratorOptions {
   double min_step = 1e-14;     // a step below this (relative to |t|+1) is a step-size collapse
   long max_steps = 100000000;  // internal steps before giving up
   int cvode_max_order = 5;     // BDF order limit, 1..5
+  // CVODE's BDF stability-limit detection (CVodeSetStabLimDet): lowers the order where lightly
+  // damped modes near the imaginary axis would make orders 3-5 unstable. Scenarios turn it on
+  // when the cable has axial modes; the rigid cable's loops never trigger it and it costs ~8 %.
+  bool cvode_stability_limit_detection = true;
   ArkodeDirkTable arkode_table = ArkodeDirkTable::kArk436L2SA;  // "arkode_dirk" method
   ArkodeInterpolant arkode_interpolant = ArkodeInterpolant::kHermite;  // "arkode_dirk" dense output
   // "arkode_dirk" only: step at exactly fixed_step with no error control (convergence studies);

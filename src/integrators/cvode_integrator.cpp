@@ -154,7 +154,8 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
   check(CVodeSetMaxOrd(cvode_, options_.cvode_max_order), "CVodeSetMaxOrd");
   // BDF orders 3-5 are unstable for lightly damped modes near the imaginary axis (the cable's
   // axial modes); stability-limit detection lets CVODE drop the order there instead of the step.
-  check(CVodeSetStabLimDet(cvode_, SUNTRUE), "CVodeSetStabLimDet");
+  check(CVodeSetStabLimDet(cvode_, options_.cvode_stability_limit_detection ? SUNTRUE : SUNFALSE),
+        "CVodeSetStabLimDet");
   // Per CVode call, hence moot in CV_ONE_STEP mode; step() counts max_steps itself.
   check(CVodeSetMaxNumSteps(cvode_, options_.max_steps), "CVodeSetMaxNumSteps");
   if (options_.max_step > 0.0) check(CVodeSetMaxStep(cvode_, options_.max_step), "CVodeSetMaxStep");
