@@ -3,7 +3,8 @@
 run R times through the CLI; the table gives the median of summary.json's wall_time_s (the
 simulation alone, without loading and writing), the real-time factor (simulated s / wall s), steps
 and RHS evaluations, and the accuracy against the same scenario rerun with its tolerances tightened
-1000x, or for fixed-step rk4 its step divided by 8 (same integrator; for sampled runs, whose
+1000x (300x, then 100x, if that run does not end as the scenario's does; the status column says
+so), or for fixed-step rk4 its step divided by 8 (same integrator; for sampled runs, whose
 inputs are held, the hold is unchanged): the largest payload position difference over the rows,
 and the "figure error", the largest difference of any quantity the thesis figures plot (payload
 position and velocity, their tracking errors, f, tau, theta) relative to that quantity's range over
@@ -81,9 +82,9 @@ def figure_error(run_out, ref_out):
     return worst, which
 
 
-def tightened(text):
+def tightened(text, factor=1e3):
     def scale(m):
-        return f"{m.group(1)} = {float(m.group(2)) * 1e-3:g}"
+        return f"{m.group(1)} = {float(m.group(2)) / factor:g}"
     text = re.sub(r"^(rtol|atol)\s*=\s*([0-9.eE+-]+)", scale, text, flags=re.M)
     # A fixed-step rk4 run: the reference takes 8x smaller steps (4th order: ~4000x less error).
     text = re.sub(r"^fixed_step\s*=\s*([0-9.eE+-]+)", lambda m: f"fixed_step = {float(m.group(1)) / 8:g}",
@@ -102,16 +103,23 @@ def main():
     if a.only:
         files = [f for f in files if f.stem in a.only]
     tmp = Path(tempfile.mkdtemp(prefix="thesis_runs_"))
-    print("| scenario | integrator | rtol | mode | duration [s] | wall [ms] (median of %d) | x real time | steps | RHS evaluations | max payload error vs 1000x tighter (rk4: h/8) [m] | figure error (quantity) | status |" % a.repeats)
+    print("| scenario | integrator | rtol | mode | duration [s] | wall [ms] (median of %d) | x real time | steps | RHS evaluations | max payload error vs 1000x tighter (rk4: h/8; see status) [m] | figure error (quantity) | status |" % a.repeats)
     print("|---|---|---:|---|---:|---:|---:|---:|---:|---:|---|---|")
     for f in files:
         walls = []
         for k in range(a.repeats):
             s = run(a.cli, f, tmp / f"{f.stem}_{k}")
             walls.append(s["wall_time_s"])
+        # The reference: 1000x tighter; if that run ends otherwise than the scenario's (at rtol
+        # 1e-11 the K_d / epsilon = 1e7 boundary layer on N = 2 can collapse its step in round-off),
+        # 300x, then 100x tighter.
         tight = tmp / f"{f.stem}_tight.toml"
-        tight.write_text(tightened(f.read_text()))
-        ref = run(a.cli, tight, tmp / f"{f.stem}_tight")
+        for factor in (1e3, 3e2, 1e2):
+            tight.write_text(tightened(f.read_text(), factor))
+            ref = run(a.cli, tight, tmp / f"{f.stem}_tight")
+            if ref["status"] == s["status"]:
+                break
+        note = "" if factor == 1e3 else f", reference {factor:g}x tighter"
         p, q = payload(tmp / f"{f.stem}_0"), payload(tmp / f"{f.stem}_tight")
         n = min(len(p), len(q))
         err = max(max(abs(p[i][0] - q[i][0]), abs(p[i][1] - q[i][1])) for i in range(n))
@@ -122,7 +130,7 @@ def main():
         print(f"| {f.stem} | {s['integrator']} | {rtol} | {mode} | {s['final_time']:g} | {wall * 1e3:.1f} | "
               f"{s['final_time'] / wall:.0f} | {s['steps']} | {s['rhs_evaluations']} | {err:.1e} | "
               f"{fig:.1e} ({which}) | "
-              f"{s['status']}{'' if ref['status'] == s['status'] else ' (reference: ' + ref['status'] + ')'} |",
+              f"{s['status']}{'' if ref['status'] == s['status'] else ' (reference: ' + ref['status'] + ')'}{note} |",
               flush=True)
 
 
