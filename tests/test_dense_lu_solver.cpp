@@ -14,6 +14,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include "allocation_counter.h"
 #include "dense_lu.h"
@@ -135,6 +136,86 @@ TEST(DenseLu, ZeroPivotIsReportedAndPoisonsTheSolve) {
   x.setOnes();
   lu.solve_in_place(x);
   EXPECT_LE((m * x - Eigen::VectorXd::Ones(n)).norm(), 1e-13);
+}
+
+// A Newton matrix of a loop with adaptive parameters: I - gamma J where the last k states' rates
+// do not depend on those states, so the trailing k x k block is exactly I (or, for rodas4's
+// G = I / (h gamma) - J, a multiple of it); the coupling blocks as large as `coupling`.
+Eigen::MatrixXd newton_matrix_with_free_block(int m, int k, double coupling, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::MatrixXd a = Eigen::MatrixXd::Identity(m + k, m + k);
+  a.topLeftCorner(m, m) = newton_matrix(m, rng);
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < m; ++i) {
+      a(i, m + j) = coupling * u(rng);  // the plant's rates through the parameters
+      a(m + j, i) = 30.0 * u(rng);     // the parameters' rates through the plant's states
+    }
+  return a;
+}
+
+// The trailing identity block is eliminated and only the Schur complement factored; the solution
+// is as backward stable as a full factorisation's and agrees with Eigen's within cond(A) eps.
+TEST(DenseLu, EliminatesATrailingDiagonalBlockAndSolvesAsEigenDoes) {
+  std::mt19937 rng(23);
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (const auto& [m, k] : std::vector<std::pair<int, int>>{{6, 12}, {3, 2}, {1, 5}, {10, 2}}) {
+    DenseLu lu(m + k);
+    for (const double d : {1.0, 250.0}) {  // I - gamma J, and G = I / (h gamma) - J
+      for (int trial = 0; trial < 10; ++trial) {
+        Eigen::MatrixXd a = newton_matrix_with_free_block(m, k, 0.5, rng);
+        a.bottomRightCorner(k, k) *= d;
+        ASSERT_EQ(lu.factor(a), -1);
+        EXPECT_EQ(lu.diagonal_block(), k) << m << " + " << k;
+        const Eigen::VectorXd rhs = Eigen::VectorXd::Random(m + k);
+        Eigen::VectorXd x = rhs;
+        lu.solve_in_place(x);
+        const Eigen::VectorXd xr = a.partialPivLu().solve(rhs);
+        const double cond = a.norm() * a.inverse().norm();
+        EXPECT_LE((a * x - rhs).norm(), 20.0 * (m + k) * eps * a.norm() * x.norm())
+            << m << " + " << k << ", d = " << d;
+        EXPECT_LE((x - xr).norm(), 20.0 * (m + k) * cond * eps * xr.norm())
+            << m << " + " << k << ", d = " << d;
+      }
+    }
+  }
+}
+
+// The block is used only where partial pivoting would pivot on it: a coupling entry above a d_i
+// larger than d_i, a non-diagonal or a single trailing entry means the whole matrix is factored.
+TEST(DenseLu, FactorsTheWholeMatrixWhereTheBlockWouldNotBeThePivot) {
+  std::mt19937 rng(24);
+  DenseLu lu(8);
+  Eigen::MatrixXd a = newton_matrix_with_free_block(5, 3, 0.5, rng);
+  lu.factor(a);
+  EXPECT_EQ(lu.diagonal_block(), 3);
+  a(2, 6) = 1.5;  // above d = 1 in its column
+  lu.factor(a);
+  EXPECT_EQ(lu.diagonal_block(), 0);
+  Eigen::VectorXd x = Eigen::VectorXd::Ones(8);
+  lu.solve_in_place(x);
+  EXPECT_LE((a * x - Eigen::VectorXd::Ones(8)).norm(), 1e-12 * x.norm() * a.norm());
+  a(2, 6) = 0.5;
+  a(7, 6) = 1e-3;  // no longer diagonal: the block shrinks to the last state, which is no block
+  lu.factor(a);
+  EXPECT_EQ(lu.diagonal_block(), 0);
+  a(7, 6) = 0.0;
+  a(5, 5) = 0.0;  // a zero d_i ends the block above it: two states are left
+  lu.factor(a);
+  EXPECT_EQ(lu.diagonal_block(), 2);
+}
+
+// A singular Schur complement is a zero pivot in its column, as a full factorisation reports it.
+TEST(DenseLu, ZeroPivotOfTheSchurComplementIsReported) {
+  std::mt19937 rng(25);
+  const int m = 4, k = 3;
+  DenseLu lu(m + k);
+  Eigen::MatrixXd a = newton_matrix_with_free_block(m, k, 0.5, rng);
+  a.col(2).setZero();  // so S = A11 - A12 A21 has a zero column 2, exactly
+  EXPECT_EQ(lu.factor(a), 2);
+  EXPECT_EQ(lu.diagonal_block(), k);
+  Eigen::VectorXd x = Eigen::VectorXd::Ones(m + k);
+  lu.solve_in_place(x);
+  EXPECT_FALSE(x.allFinite());
 }
 
 TEST(DenseLuSolver, SolvesAsSundialsDenseSolverDoes) {

@@ -7,8 +7,19 @@
 // update column by column. Eigen switches to its blocked algorithm above n = 16, whose triangular
 // solves and matrix-product kernels cost more than they save at these sizes: on an 18 x 18 system
 // one factorisation took 23,400 instructions, one solve 3,300 (callgrind, docs/performance.md).
-// For n <= 16 the factors are Eigen's to the bit (test_dense_lu). Triangular solves are
+// For n <= 16 the factors are Eigen's to the bit (test_dense_lu_solver). Triangular solves are
 // column-oriented, as SUNDIALS' denseGETRS.
+//
+// A trailing diagonal block. States whose rates do not depend on themselves (a controller's
+// adaptive parameters: a_hat_dot = -Gamma W' s reads q and qdot only) make the trailing k x k
+// block of I - gamma J exactly diagonal, D (k >= 2: a block of one is no structure). Where partial
+// pivoting on the matrix with those k states ordered first would pivot on D itself (|d_i| >= every
+// other entry of its column, which elimination with a diagonal D leaves unchanged), the
+// factorisation is that one: x_2 is eliminated through D and only the Schur complement S = A_11 -
+// A_12 D^-1 A_21, of size n - k, is factored with partial pivoting; the same backward stability as
+// pivoting on the whole matrix in that order, at (n - k)^3 instead of n^3 (18 unknowns of a rigid
+// sliding-mode loop: 6). Otherwise the whole matrix is factored. The block is found anew at every
+// factorisation.
 //
 // A pivot that is exactly zero is recorded, as Eigen does, and that column is left unscaled; a
 // solve then divides by it and returns non-finite values. No heap allocation after construction.
@@ -21,7 +32,7 @@ namespace cranelab {
 class DenseLu {
  public:
   DenseLu() = default;
-  explicit DenseLu(Eigen::Index n) : lu_(n, n), pivots_(n) {}
+  explicit DenseLu(Eigen::Index n) : lu_(n, n), pivots_(n), a12_(n * n), c_(n * n), d_inverse_(n) {}
 
   Eigen::Index size() const { return lu_.rows(); }
 
@@ -31,13 +42,24 @@ class DenseLu {
   // b <- A^-1 b with the last factorisation.
   void solve_in_place(Eigen::Ref<Eigen::VectorXd> b) const;
 
-  // P A = L U packed as Eigen's PartialPivLU::matrixLU(), and the row swapped with row k at step k.
+  // The size k of the trailing diagonal block the last factorisation eliminated (0: none, the
+  // whole matrix was factored).
+  Eigen::Index diagonal_block() const { return k_; }
+  // P A = L U packed as Eigen's PartialPivLU::matrixLU(), and the row swapped with row k at step
+  // k, of the matrix factored: A itself, or with diagonal_block() > 0 the Schur complement (its
+  // leading (n - k) x (n - k) corner).
   const Eigen::MatrixXd& packed() const { return lu_; }
   const Eigen::VectorXi& transpositions() const { return pivots_; }
 
  private:
-  Eigen::MatrixXd lu_;
+  Eigen::Index trailing_diagonal_block(const Eigen::Ref<const Eigen::MatrixXd>& a) const;
+
+  Eigen::MatrixXd lu_;  // the factors, leading dimension n (of the leading m x m corner)
   Eigen::VectorXi pivots_;
+  Eigen::Index k_ = 0;         // the eliminated diagonal block's size; m = n - k_
+  Eigen::VectorXd a12_;        // A_12, m x k column-major (leading dimension m)
+  Eigen::VectorXd c_;          // D^-1 A_21, k x m column-major (leading dimension k)
+  Eigen::VectorXd d_inverse_;  // 1 / d_i
 };
 
 }  // namespace cranelab
