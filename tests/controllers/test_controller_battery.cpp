@@ -3,6 +3,7 @@
 // tracks the trajectory to within a loose bound, and its evaluation does not touch the heap.
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -92,13 +93,26 @@ TEST_P(Battery, RunsStaysFiniteAndTracks) {
   }
 }
 
+// A law built from its continuous-mode scenario, with the plant's initial state.
+struct LawAtStart {
+  explicit LawAtStart(const LawCase& c)
+      : scenario(parse_scenario(scenario_text(c, ""), "battery.toml")),
+        model(scenario.plant),
+        law(make_controller(scenario)) {
+    initial_state(scenario, model, q, qd);
+  }
+  Scenario scenario;
+  CraneModel model;
+  std::unique_ptr<Controller> law;
+  VectorXd q, qd;
+};
+
 TEST_P(Battery, EvaluationDoesNotAllocate) {
   const LawCase& c = GetParam();
-  const Scenario s = parse_scenario(scenario_text(c, ""), "battery.toml");
-  const CraneModel model(s.plant);
-  const auto law = make_controller(s);
-  VectorXd q, qd;
-  initial_state(s, model, q, qd);
+  LawAtStart start(c);
+  const auto& law = start.law;
+  VectorXd& q = start.q;
+  VectorXd& qd = start.qd;
   q(coord::kTheta) = 0.1;
   qd(coord::kXa) = 0.3;
   qd(coord::kPhi) = -1.0;
@@ -120,11 +134,10 @@ TEST_P(Battery, EvaluationDoesNotAllocate) {
 // pair, to the bit.
 TEST_P(Battery, RatesOnlyGivesTheSameRates) {
   const LawCase& c = GetParam();
-  const Scenario s = parse_scenario(scenario_text(c, ""), "battery.toml");
-  const CraneModel model(s.plant);
-  const auto law = make_controller(s);
-  VectorXd q, qd;
-  initial_state(s, model, q, qd);
+  LawAtStart start(c);
+  const auto& law = start.law;
+  VectorXd& q = start.q;
+  VectorXd& qd = start.qd;
   VectorXd z(law->state_size()), zdot_full(law->state_size()), zdot_rates(law->state_size());
   law->initialize(0.0, q, qd, z);
   for (int trial = 0; trial < 5; ++trial) {
