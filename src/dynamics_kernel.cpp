@@ -153,10 +153,10 @@ class Kernel final : public DynamicsKernel {
     m(1, 2) = 0.0;
     m(2, 2) = m2 * t.p_l * t.p_l + mu * (l * l * l / 3.0 + 2.0 * l * l * t.l21q + l * t.q22q);
     if (has_modes()) {
-      m.block(0, 3, 1, n()) = -t.s * (tip_load_ + (mu * l) * l2_);
-      m.block(1, 3, 1, n()) = -r * (tip_load_ + mu * (l * l2_ + t.qe_l12));
-      m.block(2, 3, 1, n()).setZero();
-      m.bottomRightCorner(n(), n()) = m44_const_ + (mu * l) * l22_;
+      mode_row(m, 0) = -t.s * (tip_load_ + (mu * l) * l2_);
+      mode_row(m, 1) = -r * (tip_load_ + mu * (l * l2_ + t.qe_l12));
+      mode_row(m, 2).setZero();
+      mode_block(m) = m44_const_ + (mu * l) * l22_;
     }
     for (int j = 0; j < 3 + n(); ++j)
       for (int i = j + 1; i < 3 + n(); ++i) m(i, j) = m(j, i);
@@ -179,10 +179,10 @@ class Kernel final : public DynamicsKernel {
                mu * (l * l * ld + 4.0 * l * ld * t.l21q + 2.0 * l * l * l21qd + ld * t.q22q +
                      2.0 * l * qed.dot(t.l22q));
     if (has_modes()) {
-      md.block(0, 3, 1, n()) = (-t.c * thd) * (tip_load_ + (mu * l) * l2_) - (t.s * mu * ld) * l2_;
-      md.block(1, 3, 1, n()) = (-r * mu) * (ld * l2_ + qed.transpose() * l12_);
-      md.block(2, 3, 1, n()).setZero();
-      md.bottomRightCorner(n(), n()) = (mu * ld) * l22_;
+      mode_row(md, 0) = (-t.c * thd) * (tip_load_ + (mu * l) * l2_) - (t.s * mu * ld) * l2_;
+      mode_row(md, 1) = (-r * mu) * (ld * l2_ + qed.transpose() * l12_);
+      mode_row(md, 2).setZero();
+      mode_block(md) = (mu * ld) * l22_;
     }
     for (int j = 0; j < 3 + n(); ++j)
       for (int i = j + 1; i < 3 + n(); ++i) md(i, j) = md(j, i);
@@ -214,7 +214,7 @@ class Kernel final : public DynamicsKernel {
                 mu * (2.0 * l * lw * lv + 4.0 * lw * lv * t.l21q + 4.0 * l * lv * l21w + 4.0 * l * lw * l21v +
                       2.0 * (lv * w22q + lw * v22q) + 2.0 * l * v22w);
     if (has_modes()) {
-      out.block(0, 3, 1, n()) = (s * thw * thv) * (tip_load_ + (mu * l) * l2_) -
+      mode_row(out, 0) = (s * thw * thv) * (tip_load_ + (mu * l) * l2_) -
                                (c * mu * (thv * lw + thw * lv)) * l2_;
     }
     for (int j = 0; j < 3 + n(); ++j)
@@ -252,7 +252,7 @@ class Kernel final : public DynamicsKernel {
     f(1) += -r * dt_dl - 0.5 * p_.ea * r * qe.dot(l33q) / (l * l) - g * r * c * (m2 + mu * (l + t.l2q));
     f(2) += dt_dth - g * s * gp;
     if (has_modes()) {
-      auto fe = f.tail(n());
+      auto fe = mode_tail(f);
       fe += (xd * phd * r * s * mu) * l1_.transpose();
       fe += (g * c - xd * thd * c) * tip_span.transpose();
       fe += (phd * phd * r * r * mu) * (l1_.transpose() + t.l11q / l);
@@ -319,8 +319,8 @@ class Kernel final : public DynamicsKernel {
     rhs(2) -= p_.c_theta * qdp[2];
     if (has_modes()) {
       const Eigen::Map<const Vec> qe(q + 3, n()), qed(qdp + 3, n());
-      rhs.tail(n()).noalias() -= dee_ * qed;
-      rhs.tail(n()).noalias() -= (p_.ea / t.l) * (l33_ * qe);
+      mode_tail(rhs).noalias() -= dee_ * qed;
+      mode_tail(rhs).noalias() -= (p_.ea / t.l) * (l33_ * qe);
     }
     MatD m(3 + n(), 3 + n());
     fill_mass(t, m);
@@ -362,6 +362,23 @@ class Kernel final : public DynamicsKernel {
   int n() const {
     if constexpr (T::kFixed) return N;
     else return n_;
+  }
+  // The mode parts of a matrix or vector: of compile-time size for the fixed N (no dynamic
+  // blocks, whose vectorised copies GCC cannot see are never taken past a 1 x 1 corner).
+  template <class M>
+  auto mode_row(M& m, int row) const {
+    if constexpr (T::kFixed) return m.template block<1, N>(row, 3);
+    else return m.block(row, 3, 1, n_);
+  }
+  template <class M>
+  auto mode_block(M& m) const {
+    if constexpr (T::kFixed) return m.template bottomRightCorner<N, N>();
+    else return m.bottomRightCorner(n_, n_);
+  }
+  template <class V>
+  auto mode_tail(V& v) const {
+    if constexpr (T::kFixed) return v.template tail<N>();
+    else return v.tail(n_);
   }
   // Compile-time false for N = 0, so the mode blocks vanish instead of indexing past 3x3.
   bool has_modes() const {

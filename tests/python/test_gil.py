@@ -17,10 +17,11 @@ import time
 import cranelab
 from conftest import SOURCE_DIR
 
-# Flexible cable, stiff closed loop, run with CVODE at rtol 1e-8 (not the scenario's faster rodas4):
-# ~0.07 s of computing per simulated second, so that each call lasts ~0.3 s.
+# Flexible cable, stiff closed loop, run with CVODE at rtol 1e-8 (not the scenario's faster rodas4)
+# 7 s into the manoeuvre (Table 4.1 holds still for the first 7 s, which CVODE now crosses in a few
+# milliseconds): each call lasts 0.15-0.3 s, far above the call's overhead even on a loaded machine.
 FLEXIBLE = SOURCE_DIR / "scenarios" / "thesis" / "asmc_qa_flexible.toml"
-SLOW = {"duration": 5.0, "integrator": "cvode", "rtol": 1e-8, "atol": 1e-10}
+SLOW = {"duration": 14.0, "integrator": "cvode", "rtol": 1e-8, "atol": 1e-10}
 
 
 class Stamps:
