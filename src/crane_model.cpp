@@ -4,6 +4,7 @@
 #include "dynamics_kernel.h"
 
 #include <atomic>
+#include <cassert>
 #include <cmath>
 #include <iostream>
 #include <stdexcept>
@@ -165,13 +166,8 @@ double CraneModel::input_power(const VectorRef& qdot, const Eigen::Vector2d& u) 
 }
 
 double CraneModel::dissipation_power(const VectorRef& qdot) const {
-  const int n = modes();
-  double p = params_.sway_damping * qdot(coord::kTheta) * qdot(coord::kTheta);
-  if (n > 0) {
-    const auto qed = qdot.tail(n);
-    p += qed.dot(damping_.bottomRightCorner(n, n).lazyProduct(qed));
-  }
-  return p;
+  assert(qdot.size() == dof());
+  return kernel_->dissipation_power(qdot.data());  // fixed sizes for N <= 4
 }
 
 Eigen::Vector2d CraneModel::payload_position(const VectorRef& q) const {

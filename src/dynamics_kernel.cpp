@@ -356,6 +356,15 @@ class Kernel final : public DynamicsKernel {
     return 0.5 * qd.dot(m * qd);
   }
 
+  double dissipation_power(const double* qdp) const override {
+    double p = p_.c_theta * qdp[2] * qdp[2];
+    if (has_modes()) {
+      const Eigen::Map<const Vec> qed(qdp + 3, n());
+      p += qed.dot(dee_ * qed);
+    }
+    return p;
+  }
+
  private:
   // The number of modes, a compile-time constant for the fixed sizes (so the loops and blocks over
   // modes have known bounds and unroll); n_ for Eigen::Dynamic.

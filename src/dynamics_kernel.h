@@ -27,6 +27,8 @@ class DynamicsKernel {
   virtual void forward_dynamics(const double* q, const double* qd, const double* u, double* qdd,
                                 double* kinetic) const = 0;
   virtual double kinetic_energy(const double* q, const double* qd) const = 0;
+  // qd' D qd: c_theta thetadot^2 + q_e_dot' D_ee q_e_dot.
+  virtual double dissipation_power(const double* qd) const = 0;
 };
 
 struct KernelParams {
