@@ -90,7 +90,7 @@ class CraneOde final : public OdeSystem {
  public:
   CraneOde(const CraneModel& model, const InputSource& source, const SegmentClock& clock)
       : model_(model), source_(source), clock_(clock), ws_(model.make_workspace()),
-        qdd_(model.dof()), zdot_scratch_(source.controller_states()) {
+        zdot_scratch_(source.controller_states()) {
     out_.rates_only = true;  // the rates and the supply y' w; rows come from the Probe
   }
 
@@ -118,9 +118,8 @@ class CraneOde final : public OdeSystem {
     const Eigen::Vector2d u =
         continuous ? source_.evaluate(ti, x, xdot.segment(2 * d + 2, nz), out_)
                    : source_.evaluate(ti, x, zdot_scratch_, out_);
-    model_.forward_dynamics(q, qd, u, qdd_, ws_);
+    model_.forward_dynamics(q, qd, u, xdot.segment(d, d), ws_);  // qddot, in place
     xdot.head(d) = qd;
-    xdot.segment(d, d) = qdd_;
     xdot(2 * d) = model_.input_power(qd, u);
     xdot(2 * d + 1) = model_.dissipation_power(qd);
     if (continuous) {
@@ -136,7 +135,6 @@ class CraneOde final : public OdeSystem {
   const InputSource& source_;
   const SegmentClock& clock_;
   CraneModel::Workspace ws_;
-  VectorXd qdd_;
   VectorXd zdot_scratch_;
   ControlOutput out_;
 };
