@@ -408,7 +408,7 @@ void bench_scenario(const std::string& path, int repeats, double rk4_step, doubl
   }
   std::cout << fmt::format(
       "One forward_dynamics call here: {:.0f} ns. \"model share\" ~ (RHS evaluations + one validity "
-      "check per sample, and per step for cvode and arkode_dirk, whose rates at the step's end the "
+      "check per sample, and per step for arkode_dirk, whose rates at the step's end the "
       "simulator cannot reuse) x that / wall time. Wall: median of {} runs (sampled and end-only "
       "runs interleaved).\n\n",
       fd_cost * 1e9, repeats);
@@ -421,11 +421,9 @@ void bench_scenario(const std::string& path, int repeats, double rk4_step, doubl
     const double wall = r.timed.wall_median;
     const double rtf = t_end / wall;
     // An integrator that holds f at the step's end (Integrator::derivative_at_end) spares the
-    // simulator's validity check a model evaluation per step; the SUNDIALS ones do not.
-    const bool reuses_end_rates =
-        cranelab::make_integrator(cranelab::parse_integrator_kind(r.integrator),
-                                  cranelab::IntegratorOptions{})
-            ->derivative_at_end() != nullptr;
+    // simulator's validity check a model evaluation per step: all but arkode_dirk (cvode from its
+    // quadratures' evaluation, and the simulator always declares quadratures).
+    const bool reuses_end_rates = r.integrator != "arkode_dirk";
     const long model_calls = res.stats.rhs_evaluations +
                              (reuses_end_rates ? 0 : res.stats.steps) + res.series.rows();
     std::cout << fmt::format(
