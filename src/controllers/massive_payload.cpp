@@ -5,6 +5,7 @@
 
 #include "cranelab/controllers/payload_jacobians.h"
 #include "cranelab/ritz_basis.h"
+#include "rigid_jacobian_trig.h"
 
 namespace cranelab {
 
@@ -71,15 +72,13 @@ void MassivePayload::rigid_terms(const VectorRef& q, const VectorRef& qdot, Rigi
 
 void MassivePayload::payload_terms(const RigidTerms& rigid, double theta, double theta_dot,
                                    PayloadTerms& out) const {
-  // rigid_jacobian, rigid_jacobian_inverse and rigid_jacobian_rate with one sin and cos.
+  // J_rigid, its inverse and its rate with one sin and cos.
   const double s = std::sin(theta), c = std::cos(theta);
-  out.jacobian << 1.0, r_ * s, 0.0, -r_ * c;
-  out.jacobian_inverse << 1.0, std::tan(theta), 0.0, -1.0 / (r_ * c);
-  Eigen::Matrix2d jacobian_rate;
-  jacobian_rate << 0.0, r_ * c * theta_dot, 0.0, r_ * s * theta_dot;
+  out.jacobian = detail::jacobian_from_trig(r_, s, c);
+  out.jacobian_inverse = detail::jacobian_inverse_from_trig(r_, theta, c);
   const Eigen::Matrix2d& ji = out.jacobian_inverse;
   // d(J^-1)/dt = -J^-1 Jdot J^-1.
-  out.jacobian_inverse_rate = -ji * jacobian_rate * ji;
+  out.jacobian_inverse_rate = -ji * detail::jacobian_rate_from_trig(r_, s, c, theta_dot) * ji;
   const Eigen::Matrix2d& dji = out.jacobian_inverse_rate;
   out.mass = ji.transpose() * rigid.mass * ji;
   out.mass_rate = dji.transpose() * rigid.mass * ji + ji.transpose() * rigid.mass_rate * ji +

@@ -66,6 +66,9 @@ class PayloadJacobians {
                               FlexJacobianForm form) const;
 
  private:
+  // The first column's lever arm of mu J_flex (divided by [c, s]) in the given form.
+  double sway_arm(const VectorRef& q, double mu, FlexJacobianForm form) const;
+
   double radius_ = 0.0, length_ = 0.0;
   Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxModes> psi_tip_;
 };
