@@ -124,7 +124,7 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
     quadrature_dense_ = N_VMake_Serial(nq, quadrature_dense_buffer_.data(), context_);
   }
   // Optimised vector operations (Debian's SUNDIALS is built without optimisation); the vectors
-  // CVODE clones from these share the table.
+  // CVODE clones from these copy the table.
   for (N_Vector v : {output_, dense_, quadrature_, quadrature_dense_})
     if (v != nullptr) use_compiled_serial_ops(v);
   cvode_ = CVodeCreate(CV_BDF, context_);
