@@ -553,7 +553,8 @@ void read_simulation(const Reporter& rep, const toml::table* table, const CraneP
   constexpr std::string_view kAllowed[] = {
       "duration",        "integrator",       "rtol",         "atol",
       "fixed_step",      "initial_step",     "max_step",     "max_steps",
-      "cvode_max_order", "cvode_stability_limit_detection", "min_hoist_length", "slack_tension"};
+      "cvode_max_order", "cvode_stability_limit_detection", "quadrature_error_control",
+      "min_hoist_length", "slack_tension"};
   s.check_keys(kAllowed);
   sim.duration = s.required_number("duration", kPositive, "s");
   if (const auto name = s.string("integrator")) {
@@ -577,6 +578,8 @@ void read_simulation(const Reporter& rep, const toml::table* table, const CraneP
   // Default: on exactly when there are axial modes (the lightly damped modes it guards against).
   o.cvode_stability_limit_detection =
       s.boolean("cvode_stability_limit_detection").value_or(p.modes > 0);
+  o.quadrature_error_control =
+      s.boolean("quadrature_error_control").value_or(o.quadrature_error_control);
   sim.min_hoist_length = s.number_or("min_hoist_length", sim.min_hoist_length,
                                      Range{0.0, p.nominal_length, true, true}, "m");
   sim.slack_tension = s.number_or("slack_tension", sim.slack_tension, kNonNegative, "N");

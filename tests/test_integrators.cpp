@@ -806,6 +806,61 @@ TEST(IntegratorComparison, DerivativeAtEndIsTheSystemsRatesAtTheStepsEnd) {
   }
 }
 
+// IntegratorOptions::quadrature_error_control. Off (the default), a declared quadrature does not
+// enter the error test: however rough its integrand, the steps, and the states to the bit, are
+// those of the system without it, and a smooth integral is still integrated to about rtol by the
+// same formula. On, the rough integrand chooses the step. x' = -x, Q1' = 1e4 sin(200 t) x (rough),
+// Q2' = x^2, Q2 = (1 - exp(-2 t)) / 2.
+TEST(IntegratorComparison, QuadraturesLeftOutOfTheErrorTestDoNotChooseTheStep) {
+  class Decay final : public OdeSystem {
+   public:
+    explicit Decay(bool with_quadratures) : with_(with_quadratures) {}
+    int dimension() const override { return with_ ? 3 : 1; }
+    bool is_quadrature(int i) const override { return i > 0; }
+    void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
+                     Eigen::Ref<VectorXd> xdot) override {
+      xdot[0] = -x[0];
+      if (!with_) return;
+      xdot[1] = 1e4 * std::sin(200.0 * t) * x[0];
+      xdot[2] = x[0] * x[0];
+    }
+
+   private:
+    bool with_;
+  };
+  constexpr double kEnd = 3.0;
+  const double q2_exact = 0.5 * (1.0 - std::exp(-2.0 * kEnd));
+  for (const IntegratorKind kind : {IntegratorKind::kDopri5, IntegratorKind::kDop853,
+                                    IntegratorKind::kRodas4, IntegratorKind::kCvodeBdf,
+                                    IntegratorKind::kArkodeDirk}) {
+    IntegratorOptions o = make_options(1e-8, 1e-10);
+    Decay plain(false), with(true);
+    const RunResult alone = solve(kind, o, plain, VectorXd::Ones(1), kEnd);
+    VectorXd x0 = VectorXd::Zero(3);
+    x0[0] = 1.0;
+    const RunResult off = solve(kind, o, with, x0, kEnd);
+    o.quadrature_error_control = true;
+    const RunResult on = solve(kind, o, with, x0, kEnd);
+    std::printf("[ quad err ] %s: %ld steps alone, %ld with the quadratures left out, %ld with "
+                "them controlled; Q2 error %.1e (left out), %.1e (controlled)\n",
+                label(kind).c_str(), alone.stats.steps, off.stats.steps, on.stats.steps,
+                std::abs(off.x[2] - q2_exact), std::abs(on.x[2] - q2_exact));
+    for (const RunResult* r : {&alone, &off, &on}) ASSERT_EQ(r->status, StepStatus::kOk);
+    EXPECT_EQ(off.stats.steps, alone.stats.steps) << label(kind);
+    EXPECT_EQ(off.stats.rejected_steps, alone.stats.rejected_steps) << label(kind);
+    if (kind == IntegratorKind::kArkodeDirk) {
+      // ARKODE solves the quadratures in its Newton system: round-off of a 3 x 3 solve.
+      EXPECT_NEAR(off.x[0], alone.x[0], 1e-14) << label(kind);
+    } else {
+      EXPECT_EQ(off.x[0], alone.x[0]) << label(kind);
+    }
+    EXPECT_LT(std::abs(off.x[2] - q2_exact), 100.0 * o.rtol) << label(kind);
+    EXPECT_LT(std::abs(on.x[2] - q2_exact), 100.0 * o.rtol) << label(kind);
+    // Resolving 200 rad/s over 3 s to rtol 1e-8 takes many more steps than the decay alone.
+    EXPECT_GT(on.stats.steps, 3 * alone.stats.steps) << label(kind);
+  }
+}
+
 // A quadrature's rate that turns non-finite ends the run as kNonFinite, as the state's would, also
 // when CVODES integrates it outside the Newton system (its own failure flags).
 TEST(IntegratorComparison, CvodeReportsANonFiniteQuadratureRate) {

@@ -238,6 +238,7 @@ TEST(Rodas4, QuadratureColumnsAreSkippedWithoutChangingTheSolution) {
   IntegratorOptions o;
   o.rtol = 1e-8;
   o.atol = 1e-10;
+  o.quadrature_error_control = true;  // the same error test for both: only the columns differ
   Rational plain(false), declared(true);
   auto a = make_integrator(IntegratorKind::kRodas4, o);
   auto b = make_integrator(IntegratorKind::kRodas4, o);

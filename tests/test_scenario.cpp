@@ -230,6 +230,9 @@ std::vector<KeyCase> all_key_cases() {
   c.push_back({"[simulation]", "cvode_stability_limit_detection", "false",
                [](S s) { return !s.simulation.integrator_options.cvode_stability_limit_detection; },
                "1", "expected a boolean"});
+  c.push_back({"[simulation]", "quadrature_error_control", "true",
+               [](S s) { return s.simulation.integrator_options.quadrature_error_control; },
+               "\"yes\"", "expected a boolean"});
   c.push_back({"[simulation]", "min_hoist_length", "0.5",
                [](S s) { return s.simulation.min_hoist_length == 0.5; }, "5",
                "5 [m] is out of range; allowed: (0, 5)"});
@@ -426,6 +429,12 @@ TEST(Scenario, StabilityLimitDetectionDefaultsToHavingModes) {
       "[plant]\nmodes = 0\n[simulation]\nduration = 1\ncvode_stability_limit_detection = true\n"));
   EXPECT_FALSE(detection(
       "[plant]\nmodes = 2\n[simulation]\nduration = 1\ncvode_stability_limit_detection = false\n"));
+}
+
+// The quadratures stay out of the error test unless a scenario asks (CVODES' default).
+TEST(Scenario, QuadratureErrorControlIsOffByDefault) {
+  EXPECT_FALSE(parse("[simulation]\nduration = 1\n")
+                   .simulation.integrator_options.quadrature_error_control);
 }
 
 TEST(Scenario, DurationIsRequired) {

@@ -55,6 +55,12 @@ struct IntegratorOptions {
   // damped modes near the imaginary axis would make orders 3-5 unstable. Scenarios turn it on
   // when the cable has axial modes; the rigid cable's loops never trigger it and it costs ~8 %.
   bool cvode_stability_limit_detection = true;
+  // Whether the declared quadratures (OdeSystem::is_quadrature: the energy integrals, the supply
+  // rate, the efforts) enter the local error test. Off (CVODES' default), the step is chosen by
+  // the states alone and the quadratures are integrated along with them by the same formula; on,
+  // they are held to the same rtol and atol, in their own units (J, N^2 s), which from a zero start
+  // makes an integral of f^2 or of s' u_bar, not the dynamics, set the step.
+  bool quadrature_error_control = false;
   ArkodeDirkTable arkode_table = ArkodeDirkTable::kArk436L2SA;  // "arkode_dirk" method
   ArkodeInterpolant arkode_interpolant = ArkodeInterpolant::kHermite;  // "arkode_dirk" dense output
   // "arkode_dirk" only: step at exactly fixed_step with no error control (convergence studies);

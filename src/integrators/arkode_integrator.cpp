@@ -134,6 +134,7 @@ class ArkodeDirkIntegrator final : public Integrator {
 
  private:
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data);
+  static int error_weights(N_Vector y, N_Vector ewt, void* user_data);
   static void on_error(int error_code, const char* module, const char* function, char* message,
                        void* user_data);
   void free_solver();
@@ -152,6 +153,7 @@ class ArkodeDirkIntegrator final : public Integrator {
 
   Eigen::VectorXd x_;
   Eigen::VectorXd output_buffer_;  // separate from x_ so that a failed step leaves x_ untouched
+  Eigen::ArrayXd error_scale_;     // per component: 0 for a quadrature left out of the error test
   double t_ = 0.0;
   double t_previous_ = 0.0;
   bool has_step_ = false;
@@ -216,7 +218,23 @@ void ArkodeDirkIntegrator::initialize(OdeSystem& system, double t0, const Eigen:
   check(ARKStepSetUserData(arkode_, this), "ARKStepSetUserData");
   check(ARKStepSetTableNum(arkode_, table_id(options_.arkode_table), ARKODE_ERK_NONE),
         "ARKStepSetTableNum");
-  check(ARKStepSStolerances(arkode_, options_.rtol, options_.atol), "ARKStepSStolerances");
+  // ARKODE integrates the quadratures as states. Left out of the error test
+  // (IntegratorOptions::quadrature_error_control), they get a weight of 1e-300 in ARKODE's norms
+  // and the others sqrt(n / m) / (rtol |y_i| + atol), m of n controlled, so that ARKODE's RMS over
+  // all n components is the RMS over the m (the error test of the system without them).
+  error_scale_.setOnes(n);
+  for (sunindextype i = 0; i < n; ++i) {
+    if (!options_.quadrature_error_control && system.is_quadrature(static_cast<int>(i)))
+      error_scale_(i) = 0.0;
+  }
+  const double controlled = error_scale_.sum();
+  if (controlled < static_cast<double>(n) && controlled > 0.0) {
+    error_scale_ *= std::sqrt(static_cast<double>(n) / controlled);
+    check(ARKStepWFtolerances(arkode_, &ArkodeDirkIntegrator::error_weights),
+          "ARKStepWFtolerances");
+  } else {
+    check(ARKStepSStolerances(arkode_, options_.rtol, options_.atol), "ARKStepSStolerances");
+  }
   jacobian_ = SUNDenseMatrix(n, n, context_);
   if (jacobian_ != nullptr) use_compiled_dense_ops(jacobian_);
   linear_solver_ = make_dense_lu_solver(n, context_);
@@ -329,6 +347,19 @@ IntegratorStats ArkodeDirkIntegrator::stats() const {
   stats.rhs_evaluations = rhs_explicit + rhs_implicit + linear_rhs;
   stats.jacobian_evaluations = jacobians;
   return stats;
+}
+
+int ArkodeDirkIntegrator::error_weights(N_Vector y, N_Vector ewt, void* user_data) {
+  const auto& self = *static_cast<const ArkodeDirkIntegrator*>(user_data);
+  const Eigen::Index n = self.error_scale_.size();
+  const Eigen::Map<const Eigen::ArrayXd> x(N_VGetArrayPointer(y), n);
+  Eigen::Map<Eigen::ArrayXd> w(N_VGetArrayPointer(ewt), n);
+  const double rtol = self.options_.rtol, atol = self.options_.atol;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double scale = self.error_scale_(i);
+    w(i) = scale == 0.0 ? 1e-300 : scale / (rtol * std::abs(x(i)) + atol);
+  }
+  return 0;
 }
 
 int ArkodeDirkIntegrator::rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {

@@ -139,8 +139,11 @@ void CvodeIntegrator::initialize(OdeSystem& system, double t0, const Eigen::Vect
   check(CVodeSStolerances(cvode_, options_.rtol, options_.atol), "CVodeSStolerances");
   if (nq > 0) {
     check(CVodeQuadInit(cvode_, &CvodeIntegrator::quadrature_rhs, quadrature_), "CVodeQuadInit");
-    check(CVodeQuadSStolerances(cvode_, options_.rtol, options_.atol), "CVodeQuadSStolerances");
-    check(CVodeSetQuadErrCon(cvode_, SUNTRUE), "CVodeSetQuadErrCon");
+    if (options_.quadrature_error_control) {
+      check(CVodeQuadSStolerances(cvode_, options_.rtol, options_.atol), "CVodeQuadSStolerances");
+    }
+    check(CVodeSetQuadErrCon(cvode_, options_.quadrature_error_control ? SUNTRUE : SUNFALSE),
+          "CVodeSetQuadErrCon");
   }
   jacobian_ = SUNDenseMatrix(n, n, context_);
   if (jacobian_ != nullptr) use_compiled_dense_ops(jacobian_);  // and its clone, CVODE's saved J

@@ -20,8 +20,11 @@
 // Quadratures: components the system declares with OdeSystem::is_quadrature (integrals no
 // derivative reads: work done, costs) are integrated by CVODES' quadrature module (CVodeQuadInit),
 // outside the Newton system, so its matrix, LU and solves are of the feedback components only
-// (18 of the 23 states in a rigid sliding-mode loop). They stay under error control with the same
-// rtol and atol (CVodeSetQuadErrCon), as when they were part of the state; their rates cost one
+// (18 of the 23 states in a rigid sliding-mode loop). With
+// IntegratorOptions::quadrature_error_control they are under error control with the same rtol and
+// atol (CVodeSetQuadErrCon), as when they were part of the state; without it (the default, and
+// CVODES') they are integrated by the same BDF formula and do not choose the step. If every
+// component is a quadrature, all are integrated as CVODE's state. Their rates cost one
 // more system evaluation per step, at the corrected state, which derivative_at_end() hands on to
 // a caller that needs the rates at the step's end. CVODES is CVODE with this module and
 // sensitivities: the same BDF code and flags.

@@ -52,6 +52,7 @@ void Dop853Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
   }
   for (Eigen::VectorXd& k : extra_) k.setZero(n);
   for (Eigen::VectorXd& d : dense_) d.setZero(n);
+  mask_ = integrator_checks::error_mask(system, n, options_);
   stats_ = {};
   steps_since_initialize_ = 0;
   h_ = 0.0;
@@ -96,12 +97,12 @@ double Dop853Integrator::attempt(double h) {
     if (w3 != 0.0) error3_.noalias() += w3 * trial_[j];
   }
   const auto scale = options_.atol + options_.rtol * x_.array().abs().max(x_new_.array().abs());
-  const double error5 = (stage_.array() / scale).square().sum();
-  const double error3 = (error3_.array() / scale).square().sum();
+  const double error5 = (stage_.array() / scale * mask_.weight).square().sum();
+  const double error3 = (error3_.array() / scale * mask_.weight).square().sum();
   double denominator = error5 + kThirdOrderWeight * error3;
   if (denominator == 0.0) denominator = 1.0;  // both estimates vanish: the error is 0
   const double error =
-      std::abs(h) * error5 / std::sqrt(denominator * static_cast<double>(x_.size()));
+      std::abs(h) * error5 / std::sqrt(denominator * mask_.count);
   return x_new_.allFinite() ? error : std::numeric_limits<double>::quiet_NaN();
 }
 
@@ -116,7 +117,7 @@ StepStatus Dop853Integrator::step(double t_stop) {
     h_ = options_.initial_step > 0.0
              ? options_.initial_step
              : integrator_checks::initial_step(*system_, t_, x_, trial_[0], t_stop, options_,
-                                               order(), stage_, x_new_, stats_.rhs_evaluations);
+                                               mask_, order(), stage_, x_new_, stats_.rhs_evaluations);
   }
   const double h_floor = options_.min_step * (std::abs(t_) + 1.0);
   h_ = std::max(h_, h_floor);

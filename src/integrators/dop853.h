@@ -27,6 +27,7 @@
 #include <array>
 
 #include "cranelab/integrator.h"
+#include "integrator_checks.h"
 #include "dop853_tableau.h"
 
 namespace cranelab {
@@ -83,6 +84,8 @@ class Dop853Integrator final : public Integrator {
   mutable std::array<Eigen::VectorXd, 3> extra_;  // stages 13..15
   mutable Eigen::VectorXd dense_stage_;
   mutable std::array<Eigen::VectorXd, 7> dense_;  // Hairer's rcont1..8 less x_old_
+  // The components the error test reads (all but the quadratures unless they are controlled).
+  integrator_checks::ErrorMask mask_;
   mutable IntegratorStats stats_;
 };
 

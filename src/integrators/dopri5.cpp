@@ -49,6 +49,7 @@ void Dopri5Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
                              &dense0_, &dense1_, &dense2_, &dense3_, &dense4_}) {
     v->setZero(n);
   }
+  mask_ = integrator_checks::error_mask(system, n, options_);
   stats_ = {};
   steps_since_initialize_ = 0;
   h_ = 0.0;
@@ -92,10 +93,11 @@ double Dopri5Integrator::attempt(double h, double t_new) {
   // Any NaN/Inf in x_new_ or k7_ (which carry all earlier stages) makes the norm non-finite.
   stage_ = h * (kE1 * k1_ + kE3 * k3_ + kE4 * k4_ + kE5 * k5_ + kE6 * k6_ + kE7 * k7_);
   const double sum = (stage_.array() /
-                      (options_.atol + options_.rtol * x_.array().abs().max(x_new_.array().abs())))
+                      (options_.atol + options_.rtol * x_.array().abs().max(x_new_.array().abs())) *
+                      mask_.weight)
                          .square()
                          .sum();
-  return std::sqrt(sum / static_cast<double>(x_.size()));
+  return std::sqrt(sum / mask_.count);
 }
 
 void Dopri5Integrator::build_dense_output(double h) {
@@ -117,8 +119,8 @@ StepStatus Dopri5Integrator::step(double t_stop) {
   if (h_ == 0.0) {
     h_ = options_.initial_step > 0.0
              ? options_.initial_step
-             : integrator_checks::initial_step(*system_, t_, x_, k1_, t_stop, options_, order(),
-                                               stage_, k2_, stats_.rhs_evaluations);
+             : integrator_checks::initial_step(*system_, t_, x_, k1_, t_stop, options_, mask_,
+                                               order(), stage_, k2_, stats_.rhs_evaluations);
   }
   // Collapse means the error test or a non-finite stage asked for less than this; a small hint
   // (or a step shortened to land on a close t_stop) is not a collapse.

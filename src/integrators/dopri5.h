@@ -16,6 +16,7 @@
 #pragma once
 
 #include "cranelab/integrator.h"
+#include "integrator_checks.h"
 
 namespace cranelab {
 
@@ -63,6 +64,8 @@ class Dopri5Integrator final : public Integrator {
   Eigen::VectorXd k2_, k3_, k4_, k5_, k6_, k7_, stage_, x_new_;
   Eigen::VectorXd dense0_, dense1_, dense2_, dense3_, dense4_;  // Hairer's rcont1..5
 
+  // The components the error test reads (all but the quadratures unless they are controlled).
+  integrator_checks::ErrorMask mask_;
   IntegratorStats stats_;
 };
 

@@ -120,19 +120,38 @@ inline StepTarget step_target(double t, double h, double t_stop, double max_step
   return {landing ? t_stop : t + h, landing};
 }
 
+// The components the local error test reads (IntegratorOptions::quadrature_error_control): a
+// weight of 1 for each, 0 for a declared quadrature left out, and their count. With every weight 1
+// a weighted norm is bitwise the unweighted one.
+struct ErrorMask {
+  Eigen::ArrayXd weight;
+  double count = 0.0;
+};
+
+inline ErrorMask error_mask(const OdeSystem& system, Eigen::Index n,
+                            const IntegratorOptions& options) {
+  ErrorMask mask{Eigen::ArrayXd::Ones(n), 0.0};
+  if (!options.quadrature_error_control) {
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (system.is_quadrature(static_cast<int>(i))) mask.weight(i) = 0.0;
+  }
+  mask.count = std::max(1.0, mask.weight.sum());  // a system of quadratures only: no division by 0
+  return mask;
+}
+
 // Hairer's hinit (Hairer, Norsett & Wanner I, §II.4) with RMS norms: a first step for a method of
 // the given order from the sizes of x, f0 = f(t, x) and of one more evaluation, never probing
 // beyond t_stop (it may be a discontinuity of f). stage and f1 are scratch of x's size.
 inline double initial_step(OdeSystem& system, double t, const Eigen::VectorXd& x,
                            const Eigen::VectorXd& f0, double t_stop,
-                           const IntegratorOptions& options, int order, Eigen::VectorXd& stage,
-                           Eigen::VectorXd& f1, long& rhs_evaluations) {
-  const double n = static_cast<double>(x.size());
+                           const IntegratorOptions& options, const ErrorMask& mask, int order,
+                           Eigen::VectorXd& stage, Eigen::VectorXd& f1, long& rhs_evaluations) {
   double h_max = t_stop - t;
   if (options.max_step > 0.0) h_max = std::min(h_max, options.max_step);
   auto scaled_rms = [&](const auto& v) {
-    return std::sqrt((v.array() / (options.atol + options.rtol * x.array().abs())).square().sum() /
-                     n);
+    return std::sqrt(
+        (v.array() / (options.atol + options.rtol * x.array().abs()) * mask.weight).square().sum() /
+        mask.count);
   };
   const double d0 = scaled_rms(x);
   const double d1 = scaled_rms(f0);

@@ -47,6 +47,7 @@ void Rodas4Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
   block_rhs_.setZero(nf);
   block_k_.setZero(nf);
   lu_ = DenseLu(nf);
+  mask_ = integrator_checks::error_mask(system, n, options_);
   stats_ = {};
   steps_since_initialize_ = 0;
   h_ = 0.0;
@@ -130,10 +131,11 @@ double Rodas4Integrator::attempt(double h, double t_new) {
   // Any NaN/Inf in a stage reaches K_6 and x_new_, hence the norm.
   const double sum =
       (k_[kStages - 1].array() /
-       (options_.atol + options_.rtol * x_.array().abs().max(x_new_.array().abs())))
+       (options_.atol + options_.rtol * x_.array().abs().max(x_new_.array().abs())) *
+       mask_.weight)
           .square()
           .sum();
-  const double error = std::sqrt(sum / static_cast<double>(x_.size()));
+  const double error = std::sqrt(sum / mask_.count);
   return x_new_.allFinite() ? error : std::numeric_limits<double>::quiet_NaN();
 }
 
@@ -147,8 +149,8 @@ StepStatus Rodas4Integrator::step(double t_stop) {
   if (h_ == 0.0) {
     h_ = options_.initial_step > 0.0
              ? options_.initial_step
-             : integrator_checks::initial_step(*system_, t_, x_, f0_, t_stop, options_, order(),
-                                               stage_, scratch_, stats_.rhs_evaluations);
+             : integrator_checks::initial_step(*system_, t_, x_, f0_, t_stop, options_, mask_,
+                                               order(), stage_, scratch_, stats_.rhs_evaluations);
   }
   const double h_floor = options_.min_step * (std::abs(t_) + 1.0);
   h_ = std::max(h_, h_floor);

@@ -34,6 +34,7 @@
 #include <Eigen/Core>
 
 #include "cranelab/integrator.h"
+#include "integrator_checks.h"
 #include "dense_lu.h"
 #include "rodas4_tableau.h"
 
@@ -99,6 +100,8 @@ class Rodas4Integrator final : public Integrator {
   // Dense output: the step's end values and slopes.
   Eigen::VectorXd dense_x0_, dense_f0_, dense_x1_, dense_f1_;
 
+  // The components the error test reads (all but the quadratures unless they are controlled).
+  integrator_checks::ErrorMask mask_;
   IntegratorStats stats_;
 };
 
