@@ -9,135 +9,17 @@
 
 #include <fmt/format.h>
 
+#include "closed_loop_system.h"
+
 namespace cranelab {
 namespace {
 
 using Eigen::VectorXd;
 
-// Inputs seen from inside one integration segment (t_start, t_end]: at the segment's end they take
-// their left limit, so the stages of the step that lands on a breakpoint never see the value that
-// only starts there.
-class SegmentClock {
- public:
-  void set_end(double t_end) {
-    end_ = t_end;
-    left_of_end_ = std::nextafter(t_end, -std::numeric_limits<double>::infinity());
-  }
-  double input_time(double t) const { return t < end_ ? t : left_of_end_; }
+using detail::CraneOde;
+using detail::InputSource;
+using detail::SegmentClock;
 
- private:
-  double end_ = std::numeric_limits<double>::infinity();
-  double left_of_end_ = std::numeric_limits<double>::infinity();
-};
-
-// Where the plant's input comes from: open-loop signals, a controller evaluated at the state
-// (continuous mode), or the value held since the last sample (sampled mode).
-class InputSource {
- public:
-  enum class Kind { kOpenLoop, kContinuous, kHeld };
-
-  InputSource(const OpenLoopInput* open, const Controller* controller, ControlMode mode,
-              const ActuatorLimits& limits, int dof)
-      : kind_(controller == nullptr             ? Kind::kOpenLoop
-              : mode == ControlMode::kContinuous ? Kind::kContinuous
-                                                 : Kind::kHeld),
-        open_(open), controller_(controller), limits_(limits), dof_(dof),
-        nz_(controller == nullptr ? 0 : controller->state_size()) {}
-
-  Kind kind() const { return kind_; }
-  int controller_states() const { return nz_; }
-  // Offset of z in the integrated state (continuous mode): after [q, qdot, W_in, W_diss].
-  int z_offset() const { return 2 * dof_ + 2; }
-
-  Eigen::Vector2d limit(const Eigen::Vector2d& u) const {
-    return {std::clamp(u(0), -limits_.max_force, limits_.max_force),
-            std::clamp(u(1), -limits_.max_torque, limits_.max_torque)};
-  }
-
-  // The applied input at input time ti for integrated state x. In continuous mode the controller
-  // also writes zdot and its output (passivity fields, diagnostics) into `out`.
-  Eigen::Vector2d evaluate(double ti, const Eigen::Ref<const VectorXd>& x, Eigen::Ref<VectorXd> zdot,
-                           ControlOutput& out) const {
-    switch (kind_) {
-      case Kind::kOpenLoop:
-        return {open_->f.evaluate(ti), open_->tau.evaluate(ti)};
-      case Kind::kHeld:
-        return held_;
-      case Kind::kContinuous:
-        controller_->evaluate(ti, x.head(dof_), x.segment(dof_, dof_), x.segment(z_offset(), nz_),
-                              zdot, out);
-        return limit(out.u);
-    }
-    return Eigen::Vector2d::Zero();
-  }
-
-  void hold(const Eigen::Vector2d& u) { held_ = u; }
-
- private:
-  Kind kind_;
-  const OpenLoopInput* open_;
-  const Controller* controller_;
-  ActuatorLimits limits_;
-  int dof_;
-  int nz_;
-  Eigen::Vector2d held_ = Eigen::Vector2d::Zero();
-};
-
-// The plant and its inputs, with the energy quadratures appended; in continuous closed loop also
-// the controller state z and the quadratures of the supply rate y'w and of f^2 and tau^2:
-//   [q, qdot, W_in, W_diss, z, int y'w, int f^2, int tau^2].
-class CraneOde final : public OdeSystem {
- public:
-  CraneOde(const CraneModel& model, const InputSource& source, const SegmentClock& clock)
-      : model_(model), source_(source), clock_(clock), ws_(model.make_workspace()),
-        zdot_scratch_(source.controller_states()) {
-    out_.rates_only = true;  // the rates and the supply y' w; rows come from the Probe
-  }
-
-  int dimension() const override {
-    return model_.state_size() + 2 +
-           (source_.kind() == InputSource::Kind::kContinuous ? source_.controller_states() + 3 : 0);
-  }
-
-  // W_in, W_diss and the closed-loop integrals: no derivative reads them.
-  bool is_quadrature(int i) const override {
-    const int d = model_.dof();
-    if (i == 2 * d || i == 2 * d + 1) return true;
-    if (source_.kind() != InputSource::Kind::kContinuous) return false;
-    return i >= 2 * d + 2 + source_.controller_states();
-  }
-
-  void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
-                   Eigen::Ref<VectorXd> xdot) override {
-    const int d = model_.dof();
-    const auto q = x.head(d);
-    const auto qd = x.segment(d, d);
-    const double ti = clock_.input_time(t);
-    const bool continuous = source_.kind() == InputSource::Kind::kContinuous;
-    const int nz = source_.controller_states();
-    const Eigen::Vector2d u =
-        continuous ? source_.evaluate(ti, x, xdot.segment(2 * d + 2, nz), out_)
-                   : source_.evaluate(ti, x, zdot_scratch_, out_);
-    model_.forward_dynamics(q, qd, u, xdot.segment(d, d), ws_);  // qddot, in place
-    xdot.head(d) = qd;
-    xdot(2 * d) = model_.input_power(qd, u);
-    xdot(2 * d + 1) = model_.dissipation_power(qd);
-    if (continuous) {
-      const int k = 2 * d + 2 + nz;
-      xdot(k) = out_.passive_output.dot(out_.passive_input);
-      xdot(k + 1) = u(0) * u(0);
-      xdot(k + 2) = u(1) * u(1);
-    }
-  }
-
- private:
-  const CraneModel& model_;
-  const InputSource& source_;
-  const SegmentClock& clock_;
-  CraneModel::Workspace ws_;
-  VectorXd zdot_scratch_;
-  ControlOutput out_;
-};
 
 // Rig-like measurement of x_a, phi, theta at the sample times (SensingOptions): quantisation,
 // noise, first-order low-pass on positions and s w / (s + w) on rates, both by Tustin at the

@@ -40,6 +40,8 @@ endforeach()
 cranelab_add_test(test_energy test_energy.cpp)
 cranelab_add_test(test_simulator test_simulator.cpp)
 cranelab_add_test(test_closed_loop test_closed_loop.cpp)
+# The closed-loop system (src/closed_loop_system.h) is a private header of the library.
+target_include_directories(test_closed_loop PRIVATE ${PROJECT_SOURCE_DIR}/src)
 cranelab_add_test(test_no_allocation test_no_allocation.cpp)
 cranelab_add_test(test_thesis_errata test_thesis_errata.cpp thesis_appendix_a.cpp)
 cranelab_add_test(test_lagrangian test_lagrangian.cpp reference_crane.cpp)

@@ -2,11 +2,16 @@
 // controller-state integration, passivity and effort quadratures, metrics), with a small test law
 // whose every quantity is known in closed form. The thesis' laws are tested in tests/controllers/.
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "allocation_counter.h"
+#include "closed_loop_system.h"
+#include "cranelab/controllers/sliding_mode.h"
 #include "cranelab/crane_model.h"
 #include "cranelab/simulator.h"
 #include "cranelab/trajectory.h"
@@ -258,6 +263,168 @@ TEST(ClosedLoop, MetricsFromTheReference) {
   // Nothing moves in the table, so all of it counts as after the last move.
   EXPECT_DOUBLE_EQ(metric("residual_sway"), peak_theta);
   EXPECT_NEAR(metric("passivity_margin"), metric("supply"), 0.0);
+}
+
+
+// Another law's behaviour without its input_state_slope: an integrator then differences every
+// Jacobian column.
+class WithoutSlope final : public Controller {
+ public:
+  explicit WithoutSlope(const Controller& law) : law_(law) {}
+  std::string_view name() const override { return law_.name(); }
+  std::string_view equation() const override { return law_.equation(); }
+  bool has_passivity_theorem() const override { return law_.has_passivity_theorem(); }
+  int state_size() const override { return law_.state_size(); }
+  std::vector<ChannelName> state_names() const override { return law_.state_names(); }
+  std::vector<ChannelName> diagnostic_names() const override { return law_.diagnostic_names(); }
+  void check_plant(int dof) const override { law_.check_plant(dof); }
+  void initialize(double t0, const VectorRef& q, const VectorRef& qd,
+                  Eigen::Ref<VectorXd> z) const override {
+    law_.initialize(t0, q, qd, z);
+  }
+  void evaluate(double t, const VectorRef& q, const VectorRef& qd, const VectorRef& z,
+                Eigen::Ref<VectorXd> zdot, ControlOutput& out) const override {
+    law_.evaluate(t, q, qd, z, zdot, out);
+  }
+  void append_breakpoints(std::vector<double>& out) const override {
+    law_.append_breakpoints(out);
+  }
+
+ private:
+  const Controller& law_;
+};
+
+// The closed-loop system's exact Jacobian columns (OdeSystem::jacobian_columns: the law's du/dz,
+// the plant's M^-1 B, the rows of the integrals W_in, f^2 and tau^2) against central differences
+// of its right-hand side, which are exact for f affine or quadratic in z up to round-off; on the
+// rigid and the N = 2 crane, with the force limit clamping f or not, for the q_a law and (5.2).
+TEST(ClosedLoop, ExactJacobianColumnsAreTheRightHandSidesSlopeInTheLawsState) {
+  std::mt19937 rng(20261222);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  for (const int modes : {0, 2}) {
+    const Rig rig(modes);
+    CraneParams design = rig.params;
+    design.modes = 0;
+    const QuinticTrajectory path({{0.0, 3.0, Vector2d(0.0, 3.0), Vector2d(0.5, 2.5)}});
+    SlidingModeConfig qa;  // Section 4.5
+    qa.delta_theta = 550.0;
+    qa.delta_phi = 1.5e-4;
+    SlidingModeConfig gravity = qa;
+    gravity.feedforward = SlidingFeedforward::kGravity;
+    gravity.gamma.setZero();
+    gravity.gamma(10, 10) = gravity.gamma(11, 11) = 10.0;
+    for (const SlidingModeConfig* c : {&qa, &gravity}) {
+      const auto law = make_sliding_mode_controller(*c, design, path, StretchModel::kNone);
+      for (const double max_force : {std::numeric_limits<double>::infinity(), 100.0}) {
+        SCOPED_TRACE("modes " + std::to_string(modes) + ", " + std::string(law->equation()) +
+                     ", max_force " + std::to_string(max_force));
+        ActuatorLimits limits;
+        limits.max_force = max_force;
+        const int d = rig.model.dof();
+        const detail::InputSource source(nullptr, law.get(), ControlMode::kContinuous, limits, d);
+        const detail::SegmentClock clock;
+        detail::CraneOde ode(rig.model, source, clock);
+        const int n = ode.dimension(), nz = law->state_size();
+        const OdeSystem::ColumnRange range = ode.exact_jacobian_columns();
+        ASSERT_EQ(range.first, 2 * d + 2);
+        ASSERT_EQ(range.count, nz);
+        for (int trial = 0; trial < 5; ++trial) {
+          VectorXd x = VectorXd::Zero(n);
+          x.head(d) = rig.q0;
+          for (int i = 0; i < 3; ++i) x(d + i) = 0.3 * uniform(rng);
+          for (int k = 0; k < nz; ++k) x(range.first + k) = 50.0 * uniform(rng);
+          const double t = 1.5 + uniform(rng);
+          VectorXd f(n), fp(n), fm(n);
+          ode.derivatives(t, x, f);
+          Eigen::MatrixXd exact(n, nz);
+          AllocationCount count;
+          ASSERT_TRUE(ode.jacobian_columns(t, x, f, exact));
+          EXPECT_EQ(count.stop(), 0);
+          double worst = 0.0;
+          for (int k = 0; k < nz; ++k) {
+            const int j = range.first + k;
+            const double delta = 1e-2 * (1.0 + std::abs(x(j)));
+            VectorXd xp = x, xm = x;
+            xp(j) += delta;
+            xm(j) -= delta;
+            ode.derivatives(t, xp, fp);
+            ode.derivatives(t, xm, fm);
+            const VectorXd central = (fp - fm) / (2.0 * delta);
+            for (int i = 0; i < n; ++i) {
+              // Round-off of f's entries, divided by the step.
+              const double scale =
+                  1e-12 * (1.0 + std::abs(f(i))) / delta + 1e-10 * std::abs(central(i));
+              worst = std::max(worst, std::abs(exact(i, k) - central(i)) / scale);
+              EXPECT_NEAR(exact(i, k), central(i), scale) << "row " << i << ", column z_" << k;
+            }
+          }
+          // Clamped, f does not move with z: its row of d(qddot)/dz vanishes through du/dz.
+          if (std::isfinite(max_force)) EXPECT_EQ(exact.row(2 * d + 2 + nz + 1).norm(), 0.0);
+        }
+      }
+    }
+  }
+}
+
+// rodas4 uses those columns: at fixed steps the run agrees with one that differences every
+// column (a wrapper hides the law's slope), each Jacobian costing nz = 12 evaluations fewer. (How
+// far the two may differ depends only weakly on J here; the columns' values are checked above.)
+TEST(ClosedLoop, Rodas4TakesTheAdaptiveStatesColumnsFromTheLaw) {
+  for (const int modes : {0, 2}) {
+    SCOPED_TRACE("modes = " + std::to_string(modes));
+    const Rig rig(modes);
+    CraneParams design = rig.params;
+    design.modes = 0;
+    // From rest at the rig's payload (l = 3 m) 0.5 m out and up within 3 s.
+    const QuinticTrajectory path({{0.0, 3.0, Vector2d(0.0, 3.0), Vector2d(0.5, 2.5)},
+                                  {3.0, 4.0, Vector2d(0.5, 2.5), Vector2d(0.5, 2.5)}});
+    SlidingModeConfig c;  // Section 4.5: lambda = diag(16, 4), alpha = 4, K_d = 1e5 I, Gamma = I
+    c.delta_theta = 550.0;
+    c.delta_phi = 1.5e-4;
+    const auto law = make_sliding_mode_controller(c, design, path, StretchModel::kNone);
+    const WithoutSlope hidden(*law);
+    ClosedLoopOptions loop;
+    loop.limits.max_force = 2000.0;  // the initial sway puts K_d alpha theta = 2e4 N into s
+    SimulationOptions o = options(4.0);
+    o.integrator = IntegratorKind::kRodas4;
+    o.integrator_options.initial_step = o.integrator_options.max_step = 2e-3;
+    o.integrator_options.rtol = 0.5;  // every step accepted: the steps are the same
+    o.integrator_options.atol = 1e3;
+    const SimulationResult exact = Simulator(rig.model, *law, loop, o).run(rig.q0, rig.qd0);
+    const SimulationResult differenced = Simulator(rig.model, hidden, loop, o).run(rig.q0, rig.qd0);
+    ASSERT_EQ(exact.status, SimulationStatus::kFinished) << exact.reason;
+    ASSERT_EQ(differenced.status, SimulationStatus::kFinished) << differenced.reason;
+    EXPECT_EQ(exact.stats.rejected_steps, 0);
+    EXPECT_EQ(exact.stats.steps, differenced.stats.steps);
+    EXPECT_EQ(exact.stats.jacobian_evaluations, differenced.stats.jacobian_evaluations);
+    EXPECT_EQ(differenced.stats.rhs_evaluations - exact.stats.rhs_evaluations,
+              12 * exact.stats.jacobian_evaluations);
+    const TimeSeries &a = exact.series, &b = differenced.series;
+    ASSERT_EQ(a.rows(), b.rows());
+    const int last = a.rows() - 1;
+    int clamped = 0;
+    for (int row = 0; row <= last; ++row) clamped += std::abs(a.at(row, a.column("f"))) >= 2000.0;
+    EXPECT_GT(clamped, 0);
+    EXPECT_LT(clamped, last / 2);
+    double worst = 0.0;
+    std::string which;
+    for (int col = 1; col < a.columns(); ++col) {
+      double span = 0.0, diff = 0.0;
+      for (int row = 0; row <= last; ++row) {
+        span = std::max(span, std::abs(b.at(row, col)));
+        diff = std::max(diff, std::abs(a.at(row, col) - b.at(row, col)));
+      }
+      if (span > 0.0 && diff / span > worst) {
+        worst = diff / span;
+        which = a.names[static_cast<size_t>(col)];
+      }
+    }
+    std::printf("[ exact J  ] modes %d: %ld steps, %ld / %ld evaluations; largest difference %.2e "
+                "of its column's size (%s); f clamped in %d of %d rows\n",
+                modes, exact.stats.steps, exact.stats.rhs_evaluations,
+                differenced.stats.rhs_evaluations, worst, which.c_str(), clamped, last + 1);
+    EXPECT_LT(worst, 1e-6) << which;
+  }
 }
 
 }  // namespace

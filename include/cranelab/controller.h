@@ -75,6 +75,17 @@ class Controller {
   virtual void evaluate(double t, const VectorRef& q, const VectorRef& qdot, const VectorRef& z,
                         Eigen::Ref<Eigen::VectorXd> zdot, ControlOutput& out) const = 0;
 
+  // For a law whose u is affine in its state z while zdot and the passive pair do not depend on z
+  // (the adaptive laws: u = W a_hat + ..., a_hat_dot = -Gamma W' s): du/dz at the arguments of
+  // evaluate(), into du_dz (2 x state_size()), and true. False (the default) for any other law.
+  // An integrator's Jacobian then has these columns exactly: d(qddot)/dz = M^-1 B du/dz.
+  // Must not allocate.
+  virtual bool input_state_slope(double /*t*/, const VectorRef& /*q*/, const VectorRef& /*qdot*/,
+                                 const VectorRef& /*z*/,
+                                 Eigen::Ref<Eigen::MatrixXd> /*du_dz*/) const {
+    return false;
+  }
+
   // Times where the law's inputs are not smooth (trajectory segment ends).
   virtual void append_breakpoints(std::vector<double>& out) const = 0;
 };

@@ -22,6 +22,23 @@ class OdeSystem {
   // True if no entry of f depends on x_i: x_i is a quadrature, the integral of a rate (work done,
   // a cost). Integrators that build a Jacobian skip its column. Called at initialisation only.
   virtual bool is_quadrature(int /*i*/) const { return false; }
+
+  // Jacobian columns the system knows exactly, so that an integrator that builds a
+  // difference-quotient Jacobian (rodas4) need not difference them: the components
+  // [first, first + count) (none by default; called at initialisation).
+  struct ColumnRange {
+    int first = 0;
+    int count = 0;
+  };
+  virtual ColumnRange exact_jacobian_columns() const { return {}; }
+  // df/dx_j for j = first .. first + count - 1 at (t, x), where f = f(t, x), into the count columns
+  // of `columns` (dimension() rows). Returns false if it cannot at this (t, x); the integrator then
+  // differences them. Must not allocate.
+  virtual bool jacobian_columns(double /*t*/, const Eigen::Ref<const Eigen::VectorXd>& /*x*/,
+                                const Eigen::Ref<const Eigen::VectorXd>& /*f*/,
+                                Eigen::Ref<Eigen::MatrixXd> /*columns*/) {
+    return false;
+  }
 };
 
 }  // namespace cranelab

@@ -247,21 +247,9 @@ class SlidingModeController final : public Controller {
   void evaluate(double t, const VectorRef& q, const VectorRef& qdot, const VectorRef& z,
                 Eigen::Ref<Eigen::VectorXd> zdot, ControlOutput& out) const override {
     const Eigen::Vector3d qm = q.head<3>(), qdm = qdot.head<3>();
-    const double theta = qm(2), thetadot = qdm(2);
-    DesiredState d;
-    desired_.evaluate(trajectory_.evaluate(t), d);
-
-    const Eigen::Vector2d qt = qm.head<2>() - d.qa;           // qtilde_a
-    const Eigen::Vector2d qtd = qdm.head<2>() - d.qa_dot;     // qtilde_a_dot
-    // The law's coordinates: q_a, or rho_a = J q_a + [0, L] (so rho_tilde_a = J qtilde_a).
-    const Eigen::Vector2d e = jac_ * qt, ed = jac_ * qtd;
-    const Eigen::Vector2d acc_d = jac_ * d.qa_ddot, vel = jac_ * qdm.head<2>();
-    const Eigen::Array2d lam = config_.lambda.array();
-    // (4.6) / (4.28) and the reference acceleration (4.9) / (4.31).
-    const Eigen::Vector2d s = ed + (lam * e.array()).matrix() + alpha_ * theta;
-    const Eigen::Vector2d acc_r = acc_d - (2.0 * lam * ed.array()).matrix() -
-                                  (lam * lam * e.array()).matrix() - alpha_ * thetadot -
-                                  (lam * alpha_.array()).matrix() * theta;
+    const double thetadot = qdm(2);
+    const Reference r = reference(t, qm, qdm);
+    const Eigen::Vector2d &qt = r.qt, &qtd = r.qtd, &s = r.s, &acc_r = r.acc_r, &vel = r.vel;
 
     // Feedback u_bar: (4.20) / (4.42), or the boundary layer (4.46).
     Eigen::Vector2d sat = s;
@@ -306,7 +294,7 @@ class SlidingModeController final : public Controller {
     if (has_passivity_theorem()) {
       // V of (4.17) / V_rho of (4.39) as it should read: 1/2 s' M s + 1/2 a_tilde' Gamma^-1 a_tilde,
       // a_tilde = a_hat - a(q, qdot).
-      const RigidReduction red = rigid_reduction(design_, qm(1), theta, qdm);
+      const RigidReduction red = rigid_reduction(design_, qm(1), qm(2), qdm);
       const Eigen::Matrix2d m = p_.asDiagonal() * red.m_bar * p_.asDiagonal();
       const AdaptiveVector a_tilde = z.head<12>() - pack(red, p_);
       out.storage = 0.5 * s.dot(m * s) + 0.5 * a_tilde.dot(gamma_inverse_ * a_tilde);
@@ -327,11 +315,56 @@ class SlidingModeController final : public Controller {
     put(jac_ * u_bar);
   }
 
+  // u = J (W a_hat + u_delta + u_bar) with W = W(acc_r, vel, thetadot) of (4.21) / (4.43), or
+  // u_hat = [a_hat_g1, a_hat_g2] for (5.2); a_hat_dot = -Gamma W' s and (s, u_bar) do not read z.
+  bool input_state_slope(double t, const VectorRef& q, const VectorRef& qdot,
+                         const VectorRef& /*z*/,
+                         Eigen::Ref<Eigen::MatrixXd> du_dz) const override {
+    switch (config_.feedforward) {
+      case SlidingFeedforward::kNone: return false;  // no state
+      case SlidingFeedforward::kGravity:
+        du_dz.setZero();
+        du_dz.block<2, 2>(0, 10) = jac_;
+        return true;
+      case SlidingFeedforward::kFull: break;
+    }
+    const Eigen::Vector3d qm = q.head<3>(), qdm = qdot.head<3>();
+    const Reference r = reference(t, qm, qdm);
+    du_dz = jac_ * sliding_regressor(r.acc_r, r.vel, qdm(2));
+    return true;
+  }
+
   void append_breakpoints(std::vector<double>& out) const override {
     trajectory_.append_breakpoints(out);
   }
 
  private:
+  // The tracking errors, the sliding variable and the reference acceleration at (t, q, qdot).
+  struct Reference {
+    Eigen::Vector2d qt, qtd;  // qtilde_a, qtilde_a_dot
+    Eigen::Vector2d s;        // (4.6) / (4.28)
+    Eigen::Vector2d acc_r;    // (4.9) / (4.31)
+    Eigen::Vector2d vel;      // J qdot_a
+  };
+
+  Reference reference(double t, const Eigen::Vector3d& qm, const Eigen::Vector3d& qdm) const {
+    const double theta = qm(2), thetadot = qdm(2);
+    DesiredState d;
+    desired_.evaluate(trajectory_.evaluate(t), d);
+    Reference r;
+    r.qt = qm.head<2>() - d.qa;
+    r.qtd = qdm.head<2>() - d.qa_dot;
+    // The law's coordinates: q_a, or rho_a = J q_a + [0, L] (so rho_tilde_a = J qtilde_a).
+    const Eigen::Vector2d e = jac_ * r.qt, ed = jac_ * r.qtd;
+    const Eigen::Vector2d acc_d = jac_ * d.qa_ddot;
+    r.vel = jac_ * qdm.head<2>();
+    const Eigen::Array2d lam = config_.lambda.array();
+    r.s = ed + (lam * e.array()).matrix() + alpha_ * theta;
+    r.acc_r = acc_d - (2.0 * lam * ed.array()).matrix() - (lam * lam * e.array()).matrix() -
+              alpha_ * thetadot - (lam * alpha_.array()).matrix() * theta;
+    return r;
+  }
+
   SlidingModeConfig config_;
   CraneParams design_;
   QuinticTrajectory trajectory_;

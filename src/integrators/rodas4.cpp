@@ -43,6 +43,20 @@ void Rodas4Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
   }
   for (Eigen::VectorXd& k : k_) k.setZero(n);
   jacobian_.setZero(n, nf);
+  // The exact columns as feedback columns c (feedback_ is ascending): a contiguous run.
+  const OdeSystem::ColumnRange range = system.exact_jacobian_columns();
+  exact_first_ = 0;
+  exact_.resize(n, 0);
+  if (range.count > 0) {
+    const auto first = std::find(feedback_.begin(), feedback_.end(), range.first);
+    const auto c = static_cast<int>(first - feedback_.begin());
+    const bool contiguous = first != feedback_.end() && c + range.count <= nf &&
+                            feedback_[c + range.count - 1] == range.first + range.count - 1;
+    if (contiguous) {
+      exact_first_ = c;
+      exact_.setZero(n, range.count);
+    }
+  }
   g_block_.setZero(nf, nf);
   block_rhs_.setZero(nf);
   block_k_.setZero(nf);
@@ -74,7 +88,13 @@ void Rodas4Integrator::restart(double t, const Eigen::VectorXd& x) {
 }
 
 void Rodas4Integrator::build_jacobian() {
+  const int n_exact = static_cast<int>(exact_.cols());
+  const bool exact = n_exact > 0 && system_->jacobian_columns(t_, x_, f0_, exact_);
+  if (exact) jacobian_.middleCols(exact_first_, n_exact) = exact_;
+  long differenced = 0;
   for (int c = 0; c < static_cast<int>(feedback_.size()); ++c) {
+    if (exact && c >= exact_first_ && c < exact_first_ + n_exact) continue;
+    ++differenced;
     const int j = feedback_[c];
     const double saved = x_(j);
     const double delta = increment(saved);
@@ -86,7 +106,7 @@ void Rodas4Integrator::build_jacobian() {
   const double dt = increment(t_);
   system_->derivatives(t_ + dt, x_, scratch_);
   ft_ = (scratch_ - f0_) / dt;
-  stats_.rhs_evaluations += static_cast<long>(feedback_.size()) + 1;
+  stats_.rhs_evaluations += differenced + 1;
   ++stats_.jacobian_evaluations;
   jacobian_current_ = true;
 }

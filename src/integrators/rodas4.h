@@ -94,6 +94,10 @@ class Rodas4Integrator final : public Integrator {
   Eigen::VectorXd x_, f0_, x_new_, f1_, stage_, rhs_, ft_, scratch_;
   Eigen::VectorXd k_[kStages];
   Eigen::MatrixXd jacobian_;     // n x n_feedback: df/dx at the feedback columns
+  // Columns the system gives exactly (OdeSystem::exact_jacobian_columns): the feedback columns
+  // exact_first_ .. exact_first_ + exact_.cols() - 1 of jacobian_, not differenced when given.
+  int exact_first_ = 0;
+  Eigen::MatrixXd exact_;
   Eigen::MatrixXd g_block_;      // G restricted to the feedback states
   DenseLu lu_;
   Eigen::VectorXd block_rhs_, block_k_;

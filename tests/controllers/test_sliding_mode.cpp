@@ -853,6 +853,58 @@ TEST(SlidingModeLaw, AdaptationIsMinusGammaRegressorTransposeS) {
   }
 }
 
+// input_state_slope: u is affine in z with slope du/dz, and neither zdot nor the passive pair
+// reads z, for every adaptive variant (q_a, rho_a, their boundary layers, (5.2)); the law without
+// a state (5.1) offers none. Checked against u at a second, random z: exact for an affine map up
+// to round-off.
+TEST(SlidingModeLaw, InputIsAffineInTheStateWithTheOfferedSlope) {
+  const CraneParams p = section_3_4_rigid();
+  std::mt19937 rng(kSeed + 12);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<std::pair<std::string, SlidingModeConfig>> configs;
+  for (const auto coords : {SlidingCoordinates::kQa, SlidingCoordinates::kRhoA}) {
+    for (const double epsilon : {0.0, 0.01}) {
+      SlidingModeConfig c = thesis_config();
+      c.coordinates = coords;
+      c.epsilon = epsilon;
+      configs.emplace_back(std::string(coords == SlidingCoordinates::kQa ? "q_a" : "rho_a") +
+                               (epsilon > 0.0 ? " boundary" : ""),
+                           c);
+    }
+  }
+  SlidingModeConfig gravity;
+  gravity.feedforward = SlidingFeedforward::kGravity;
+  gravity.gamma.setZero();
+  gravity.gamma(10, 10) = gravity.gamma(11, 11) = 10.0;
+  configs.emplace_back("(5.2)", gravity);
+  for (const auto& [name, c] : configs) {
+    const auto law = make(c, p);
+    Eigen::MatrixXd slope(2, 12);
+    for (int trial = 0; trial < 20; ++trial) {
+      const State x = random_state(rng);
+      AdaptiveVector z, z2;
+      for (int k = 0; k < 12; ++k) {
+        z(k) = 100.0 * u(rng);
+        z2(k) = 100.0 * u(rng);
+      }
+      ASSERT_TRUE(law->input_state_slope(x.t, x.q, x.qd, z, slope)) << name;
+      AdaptiveVector zdot, zdot2;
+      const ControlOutput a = run(*law, x, z, &zdot), b = run(*law, x, z2, &zdot2);
+      const Vector2d predicted = a.u + slope * (z2 - z);
+      const double scale = a.u.norm() + b.u.norm() + (slope * (z2 - z)).norm();
+      EXPECT_LE((b.u - predicted).norm(), kAlgebraTol * scale) << name << ", trial " << trial;
+      EXPECT_EQ(zdot, zdot2) << name;
+      EXPECT_EQ(a.passive_output, b.passive_output) << name;
+      EXPECT_EQ(a.passive_input, b.passive_input) << name;
+    }
+  }
+  SlidingModeConfig none;
+  none.feedforward = SlidingFeedforward::kNone;
+  Eigen::MatrixXd empty(2, 0);
+  const State x = random_state(rng);
+  EXPECT_FALSE(make(none, p)->input_state_slope(x.t, x.q, x.qd, VectorXd(0), empty));
+}
+
 // ---------------------------------------------------------------------------------------------
 // States, initial estimate, plant size, validation, allocation
 
