@@ -4,6 +4,8 @@
 #include <cassert>
 #include <cmath>
 #include <limits>
+#include <type_traits>
+#include <utility>
 
 #include "integrator_checks.h"
 
@@ -58,7 +60,8 @@ void Rodas4Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
     }
   }
   g_block_.setZero(nf, nf);
-  block_rhs_.setZero(nf);
+  minus_jff_.setZero(nf, nf);
+  jqf_.setZero(static_cast<Eigen::Index>(quadrature_.size()), nf);
   block_k_.setZero(nf);
   lu_ = DenseLu(nf);
   mask_ = integrator_checks::error_mask(system, n, options_);
@@ -106,6 +109,11 @@ void Rodas4Integrator::build_jacobian() {
   const double dt = increment(t_);
   system_->derivatives(t_ + dt, x_, scratch_);
   ft_ = (scratch_ - f0_) / dt;
+  const int nf = static_cast<int>(feedback_.size());
+  for (int b = 0; b < nf; ++b)
+    for (int a = 0; a < nf; ++a) minus_jff_(a, b) = -jacobian_(feedback_[a], b);
+  for (int q = 0; q < static_cast<int>(quadrature_.size()); ++q)
+    jqf_.row(q) = jacobian_.row(quadrature_[q]);
   stats_.rhs_evaluations += differenced + 1;
   ++stats_.jacobian_evaluations;
   jacobian_current_ = true;
@@ -113,40 +121,72 @@ void Rodas4Integrator::build_jacobian() {
 
 void Rodas4Integrator::solve(Eigen::VectorXd& r, Eigen::VectorXd& k) {
   const int nf = static_cast<int>(feedback_.size());
-  for (int a = 0; a < nf; ++a) block_rhs_(a) = r(feedback_[a]);
-  block_k_ = block_rhs_;
+  for (int a = 0; a < nf; ++a) block_k_(a) = r(feedback_[a]);
   lu_.solve_in_place(block_k_);
   for (int a = 0; a < nf; ++a) k(feedback_[a]) = block_k_(a);
   // Quadrature rows: (1 / (h gamma)) k_q - J_qF k_F = r_q.
-  for (const int q : quadrature_) {
-    k(q) = (r(q) + jacobian_.row(q).dot(block_k_)) / gamma_h_inverse_;
+  for (int q = 0; q < static_cast<int>(quadrature_.size()); ++q) {
+    const int i = quadrature_[q];
+    k(i) = (r(i) + jqf_.row(q).dot(block_k_)) / gamma_h_inverse_;
+  }
+}
+
+template <int I>
+void Rodas4Integrator::stage_state() {
+  const Eigen::Index n = x_.size();
+  const double* __restrict x = x_.data();
+  const double* k[I];
+  for (int j = 0; j < I; ++j) k[j] = k_[j].data();
+  double* __restrict out = stage_.data();
+  for (Eigen::Index e = 0; e < n; ++e) {
+    double s = x[e];
+    for (int j = 0; j < I; ++j) s += kA[I][j] * k[j][e];
+    out[e] = s;
+  }
+}
+
+template <int I>
+void Rodas4Integrator::stage_rhs(const Eigen::VectorXd& f, double h) {
+  const Eigen::Index n = x_.size();
+  const double g = kGammaSum[I] * h;
+  double c[I > 0 ? I : 1];
+  const double* k[I > 0 ? I : 1];
+  for (int j = 0; j < I; ++j) {
+    c[j] = kC[I][j] / h;
+    k[j] = k_[j].data();
+  }
+  const double* __restrict fd = f.data();
+  const double* __restrict ft = ft_.data();
+  double* __restrict out = rhs_.data();
+  for (Eigen::Index e = 0; e < n; ++e) {
+    double s = fd[e] + g * ft[e];
+    for (int j = 0; j < I; ++j) s += c[j] * k[j][e];
+    out[e] = s;
   }
 }
 
 double Rodas4Integrator::attempt(double h, double t_new) {
-  const int nf = static_cast<int>(feedback_.size());
   gamma_h_inverse_ = 1.0 / (h * kGamma);
-  for (int b = 0; b < nf; ++b) {
-    for (int a = 0; a < nf; ++a) g_block_(a, b) = -jacobian_(feedback_[a], b);
-    g_block_(b, b) += gamma_h_inverse_;
-  }
+  g_block_ = minus_jff_;
+  g_block_.diagonal().array() += gamma_h_inverse_;
   lu_.factor(g_block_);
   // A singular G (a zero pivot) shows as a non-finite solution below, a nearly singular one as a
   // huge error: both are rejections.
-  for (int i = 0; i < kStages; ++i) {
+  const auto stage = [&]<int I>(std::integral_constant<int, I>) {
     const Eigen::VectorXd* f = &f0_;
-    if (i > 0) {
-      stage_ = x_;
-      for (int j = 0; j < i; ++j) stage_ += kA[i][j] * k_[j];
-      const double ti = i >= 4 ? t_new : t_ + kAlpha[i] * h;
+    if constexpr (I > 0) {
+      stage_state<I>();
+      const double ti = I >= 4 ? t_new : t_ + kAlpha[I] * h;
       system_->derivatives(ti, stage_, scratch_);
       ++stats_.rhs_evaluations;
       f = &scratch_;
     }
-    rhs_ = *f + (kGammaSum[i] * h) * ft_;
-    for (int j = 0; j < i; ++j) rhs_ += (kC[i][j] / h) * k_[j];
-    solve(rhs_, k_[i]);
-  }
+    stage_rhs<I>(*f, h);
+    solve(rhs_, k_[I]);
+  };
+  [&]<int... I>(std::integer_sequence<int, I...>) {
+    (stage(std::integral_constant<int, I>{}), ...);
+  }(std::make_integer_sequence<int, kStages>{});
   x_new_ = stage_ + k_[kStages - 1];  // X_6 + K_6
   // Any NaN/Inf in a stage reaches K_6 and x_new_, hence the norm.
   const double sum =

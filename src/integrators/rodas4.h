@@ -72,6 +72,12 @@ class Rodas4Integrator final : public Integrator {
   // K = G^-1 r, with G factorised for the current h (feedback block by LU, quadratures by
   // substitution). r is overwritten.
   void solve(Eigen::VectorXd& r, Eigen::VectorXd& k);
+  // Stage I's state X_I into stage_ and right-hand side into rhs_ (f being f(X_I)), each in one
+  // pass over the state with the same sums in the same order as one vector operation per term.
+  template <int I>
+  void stage_state();
+  template <int I>
+  void stage_rhs(const Eigen::VectorXd& f, double h);
 
   IntegratorOptions options_;
   OdeSystem* system_ = nullptr;
@@ -99,8 +105,11 @@ class Rodas4Integrator final : public Integrator {
   int exact_first_ = 0;
   Eigen::MatrixXd exact_;
   Eigen::MatrixXd g_block_;      // G restricted to the feedback states
+  Eigen::MatrixXd minus_jff_;    // -J at the feedback rows and columns, gathered per Jacobian
+  // J at the quadrature rows and feedback columns, row-major: the solves' substitutions.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jqf_;
   DenseLu lu_;
-  Eigen::VectorXd block_rhs_, block_k_;
+  Eigen::VectorXd block_k_;
   // Dense output: the step's end values and slopes.
   Eigen::VectorXd dense_x0_, dense_f0_, dense_x1_, dense_f1_;
 
