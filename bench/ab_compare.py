@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Two builds of the CLI on the same scenarios, runs alternated (docs/performance.md, section 0).
+"""Two builds of the CLI on the same scenarios, runs alternated (docs/performance.md, sections 0-0a).
 
 On a VM whose speed drifts by 1.5x within minutes, two builds timed one after the other differ by
 the drift; alternating their runs spreads the drift over both. For each scenario, each build runs

@@ -12,7 +12,7 @@ namespace cranelab {
 // algorithm as SUNLinSol_Dense (Gaussian elimination with partial pivoting), compiled with this
 // project's flags: Debian's SUNDIALS is built without optimisation, and on an 18 x 18 system (a
 // rigid sliding-mode loop) one factorisation with a solve took 9 us with its routines
-// (docs/performance.md, section 0). A pivot that is exactly zero makes setup() return
+// (docs/performance.md, section 0a). A pivot that is exactly zero makes setup() return
 // SUNLS_LUFACT_FAIL, as SUNLinSol_Dense does, which the integrator treats as a recoverable
 // failure. No heap allocation after construction. Returns nullptr if allocation fails.
 SUNLinearSolver make_dense_lu_solver(long n, SUNContext context);
