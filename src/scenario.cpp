@@ -547,7 +547,8 @@ void read_input(const Reporter& rep, const toml::table* table, OpenLoopInput& in
 // ---------------------------------------------------------------------------------------------
 // [simulation], [output]
 
-void read_simulation(const Reporter& rep, const toml::table* table, const CraneParams& p,
+// Returns whether the duration was given (only a simulation needs it).
+bool read_simulation(const Reporter& rep, const toml::table* table, const CraneParams& p,
                      SimulationOptions& sim) {
   const Section s(rep, table, "simulation");
   constexpr std::string_view kAllowed[] = {
@@ -556,7 +557,8 @@ void read_simulation(const Reporter& rep, const toml::table* table, const CraneP
       "cvode_max_order", "cvode_stability_limit_detection", "quadrature_error_control",
       "min_hoist_length", "slack_tension"};
   s.check_keys(kAllowed);
-  sim.duration = s.required_number("duration", kPositive, "s");
+  const std::optional<double> duration = s.number("duration", kPositive, "s");
+  if (duration) sim.duration = *duration;
   if (const auto name = s.string("integrator")) {
     try {
       sim.integrator = parse_integrator_kind(*name);
@@ -583,6 +585,7 @@ void read_simulation(const Reporter& rep, const toml::table* table, const CraneP
   sim.min_hoist_length = s.number_or("min_hoist_length", sim.min_hoist_length,
                                      Range{0.0, p.nominal_length, true, true}, "m");
   sim.slack_tension = s.number_or("slack_tension", sim.slack_tension, kNonNegative, "N");
+  return duration.has_value();
 }
 
 void read_output(const Reporter& rep, const toml::table* table, const std::string& name,
@@ -912,7 +915,8 @@ Scenario scenario_from_table(const toml::table& root, std::string_view source_na
   read_plant(rep, section_table(rep, root, "plant"), sc.plant);
   read_initial(rep, section_table(rep, root, "initial"), sc.plant, sc.initial);
   read_input(rep, section_table(rep, root, "input"), sc.input);
-  read_simulation(rep, section_table(rep, root, "simulation"), sc.plant, sc.simulation);
+  sc.duration_given =
+      read_simulation(rep, section_table(rep, root, "simulation"), sc.plant, sc.simulation);
   read_output(rep, section_table(rep, root, "output"), sc.name, sc.simulation, sc.output);
 
   const toml::table* controller = section_table(rep, root, "controller");

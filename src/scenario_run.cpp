@@ -26,6 +26,12 @@ std::unique_ptr<Controller> make_controller(const Scenario& scenario) {
 }
 
 SimulationResult simulate_scenario(const Scenario& scenario) {
+  if (!scenario.duration_given) {
+    throw ScenarioError(fmt::format(
+        "{}: simulation.duration is required to simulate (a number of seconds > 0 in "
+        "[simulation]; `cranelab model` and `cranelab analyze` read the scenario without it)",
+        scenario.source));
+  }
   const CraneModel model(scenario.plant);
   Eigen::VectorXd q0, qdot0;
   initial_state(scenario, model, q0, qdot0);

@@ -61,6 +61,9 @@ stderr_has "wrong array size" "initial.q_offset"
 printf '[simulation\nduration = 1\n' >syntax.toml
 expect_exit 2 "syntax error" -- "$CRANELAB" simulate syntax.toml
 stderr_has "syntax error" "syntax.toml:1:"
+printf '[plant]\nmodes = 1\n' >no_duration.toml
+expect_exit 2 "no duration" -- "$CRANELAB" simulate no_duration.toml
+stderr_has "no duration" "no_duration.toml: simulation.duration is required to simulate"
 if [ -n "$(find . -mindepth 1 ! -name '*.toml' -print -quit)" ]; then
   fail "bad scenarios wrote files:"
   find . -mindepth 1 ! -name '*.toml' >&2
@@ -90,6 +93,8 @@ e = d["energy"]
 assert abs(e["total"] - (e["kinetic"] + e["elastic"] + e["gravity"])) <= 1e-9 * abs(e["total"])
 assert abs(d["hoist_length"] - (5.0 - 0.1 * 1.0)) < 1e-12, d["hoist_length"]
 EOF
+printf '[plant]\nmodes = 1\n' >plant_only.toml  # the model needs no [simulation]
+expect_exit 0 "model without a duration" -- "$CRANELAB" model plant_only.toml --state 0,1,0,0,0,0,0,0
 expect_exit 2 "model: wrong --state count" -- "$CRANELAB" model plant.toml --state 1,2,3
 stderr_has "model: wrong --state count" "--state has 3 numbers; required: 10"
 expect_exit 2 "model: non-number in --state" -- "$CRANELAB" model plant.toml --state 0,1,x,0,0,0,0,0,0,0

@@ -437,14 +437,24 @@ TEST(Scenario, QuadratureErrorControlIsOffByDefault) {
                    .simulation.integrator_options.quadrature_error_control);
 }
 
-TEST(Scenario, DurationIsRequired) {
-  EXPECT_NE(error_of("[plant]\nmodes = 1\n")
-                .find("scenarios/test.toml: simulation.duration is "
-                      "required"),
-            std::string::npos);
-  EXPECT_NE(error_of("[simulation]\nrtol = 1e-6\n")
-                .find("scenarios/test.toml:1: simulation.duration is required"),
-            std::string::npos);
+// The duration is needed to simulate, not to read the model: a scenario without it parses (for
+// `cranelab model`, `cranelab analyze`), and simulating it fails naming the key and the file.
+TEST(Scenario, DurationIsRequiredToSimulateOnly) {
+  const Scenario without = parse("[plant]\nmodes = 1\n");
+  EXPECT_FALSE(without.duration_given);
+  EXPECT_EQ(without.plant.modes, 1);
+  EXPECT_TRUE(parse("[simulation]\nduration = 2\n").duration_given);
+  for (const char* text : {"[plant]\nmodes = 1\n", "[simulation]\nrtol = 1e-6\n"}) {
+    try {
+      simulate_scenario(parse(text));
+      ADD_FAILURE() << "simulated without a duration:\n" << text;
+    } catch (const ScenarioError& e) {
+      EXPECT_NE(std::string(e.what()).find("scenarios/test.toml: simulation.duration is required to "
+                                           "simulate"),
+                std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 TEST(Scenario, UnknownKeyInEverySectionIsRejected) {

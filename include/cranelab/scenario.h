@@ -61,6 +61,9 @@ struct Scenario {
   InitialCondition initial;
   OpenLoopInput input;
   SimulationOptions simulation;
+  // [simulation] duration was given. simulate_scenario and sweeps require it; `cranelab model`,
+  // `cranelab analyze` and the model functions read a scenario without it.
+  bool duration_given = false;
   OutputOptions output;
   std::vector<TrajectorySegment> trajectory;  // [trajectory] table rows (closed loop)
   StretchModel stretch = StretchModel::kNone;  // [trajectory] stretch

@@ -103,10 +103,10 @@ py::list signal_list(const Signal& s) {
   return out;
 }
 
-py::dict simulation_dict(const SimulationOptions& s) {
+py::dict simulation_dict(const SimulationOptions& s, bool duration_given) {
   const IntegratorOptions& o = s.integrator_options;
   py::dict d;
-  d["duration"] = s.duration;
+  d["duration"] = duration_given ? py::object(py::float_(s.duration)) : py::object(py::none());
   d["integrator"] = std::string(to_string(s.integrator));
   d["rtol"] = o.rtol;
   d["atol"] = o.atol;
@@ -243,13 +243,20 @@ void bind_scenario(py::module_& m) {
             return s.scenario.closed_loop() ? py::object(py::str(s.scenario.controller.law)) : py::none();
           },
           with_note(doc::ControllerSpec_law, "Python: None for an open-loop scenario.").c_str())
-      .def_property_readonly("duration", [](const PyScenario& s) { return s.scenario.simulation.duration; },
-                             doc::SimulationOptions_duration)
+      .def_property_readonly(
+          "duration",
+          [](const PyScenario& s) {
+            return s.scenario.duration_given ? py::object(py::float_(s.scenario.simulation.duration))
+                                             : py::object(py::none());
+          },
+          with_note(doc::SimulationOptions_duration,
+                    "Python: None when the scenario gives none (it can then be inspected, not simulated).")
+              .c_str())
       .def_property_readonly(
           "integrator", [](const PyScenario& s) { return std::string(to_string(s.scenario.simulation.integrator)); },
           doc::parse_integrator_kind)
       .def_property_readonly(
-          "simulation", [](const PyScenario& s) { return simulation_dict(s.scenario.simulation); },
+          "simulation", [](const PyScenario& s) { return simulation_dict(s.scenario.simulation, s.scenario.duration_given); },
           fmt::format("[simulation] and [output] interval as resolved (defaults filled in), a dict: duration ({}), "
                       "integrator, rtol ({}), atol ({}), fixed_step, initial_step, max_step, min_step, max_steps, "
                       "cvode_max_order, cvode_stability_limit_detection, quadrature_error_control, output_interval ({}), min_hoist_length ({}), slack_tension ({}).",
@@ -317,7 +324,8 @@ void bind_scenario(py::module_& m) {
         return fmt::format("Scenario(name={}, source={}, law={}, duration={}, integrator={})",
                            py::repr(py::str(c.name)).cast<std::string>(), py::repr(py::str(c.source)).cast<std::string>(),
                            c.closed_loop() ? py::repr(py::str(c.controller.law)).cast<std::string>() : "None",
-                           c.simulation.duration, to_string(c.simulation.integrator));
+                           c.duration_given ? fmt::format("{}", c.simulation.duration) : "None",
+                           to_string(c.simulation.integrator));
       });
 
   m.def(

@@ -314,6 +314,12 @@ SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name
     } catch (const ScenarioError& e) {
       throw SweepError(e.what());
     }
+    if (!nominal.duration_given) {
+      throw SweepError(fmt::format(
+          "{} (with the sweep's [set]): simulation.duration is required (a number of seconds > 0, "
+          "in the base scenario's [simulation] or the sweep's [set.simulation])",
+          plan.base_path.string()));
+    }
     if (plan.base.get_as<toml::table>("plant") == nullptr) plan.base.insert("plant", toml::table{});
     toml::table& plant = *plan.base.get_as<toml::table>("plant");
     for (const ScalarField& f : plant_scalar_fields())

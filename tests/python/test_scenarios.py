@@ -163,9 +163,6 @@ BAD = [
     ("[simulation]\nintegrator = \"euler\"\nduration = 1.0\n",
      {"simulation": {"integrator": "euler", "duration": 1.0}},
      "euler"),
-    ("[plant]\nmodes = 0\n",
-     {"plant": {"modes": 0}},
-     "simulation.duration is required"),
     ("[plant]\nmodes = 12\n[simulation]\nduration = 1.0\n",
      {"plant": {"modes": 12}, "simulation": {"duration": 1.0}},
      'plant.modes = 12 is out of range for plant.basis = "sine"; allowed: integer 0..8'),
@@ -176,6 +173,17 @@ BAD = [
      {"initial": {"type": "state", "q": [0, 1]}, "simulation": {"duration": 1.0}},
      "initial.q = [0, 1]: found 2 entries; required: 5"),
 ]
+
+
+def test_a_scenario_without_duration_is_read_but_not_simulated():
+    sc = cranelab.parse_scenario("[plant]\nmodes = 0\n", name="bare.toml")
+    assert sc.duration is None
+    assert sc.simulation["duration"] is None
+    assert "duration=None" in repr(sc)
+    with pytest.raises(cranelab.ScenarioError) as e:
+        cranelab.simulate(sc)
+    assert "bare.toml: simulation.duration is required to simulate" in str(e.value)
+    assert cranelab.parse_scenario("[simulation]\nduration = 2\n").duration == 2.0
 
 
 @pytest.mark.parametrize("text,document,expected", BAD, ids=[b[2][:30] for b in BAD])

@@ -513,6 +513,27 @@ grid_levels = 3
   EXPECT_EQ(plan.values[2][0], 10000.0);
 }
 
+// A sweep simulates, so its base (with the sweep's [set]) needs a duration; the message names it.
+TEST(SweepErrors, ABaseWithoutDurationIsRefusedAtPlanTime) {
+  const fs::path dir = fs::temp_directory_path() / fmt::format("cranelab_sweep_nodur_{}", ::getpid());
+  fs::create_directories(dir);
+  std::string base = read(kThesis / "asmc_qa_4_5.toml");
+  const auto at = base.find("duration = 63.0");
+  ASSERT_NE(at, std::string::npos);
+  base.erase(at, std::string("duration = 63.0").size());
+  std::ofstream(dir / "base.toml") << base;
+  const std::string head = "base = \"base.toml\"\n[design]\nsamples = 3\n";
+  try {
+    (void)parse_sweep(head, "nodur.toml", dir);
+    ADD_FAILURE() << "a base without a duration was accepted";
+  } catch (const SweepError& e) {
+    EXPECT_NE(std::string(e.what()).find("simulation.duration is required"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_NO_THROW((void)parse_sweep(head + "[set.simulation]\nduration = 1.0\n", "dur.toml", dir));
+  fs::remove_all(dir);
+}
+
 TEST(SweepErrors, BadInputNamesTheKeyTheValueAndWhatIsAllowed) {
   auto message = [](const std::string& text) {
     try {
