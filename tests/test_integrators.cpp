@@ -858,6 +858,21 @@ TEST(IntegratorComparison, QuadraturesLeftOutOfTheErrorTestDoNotChooseTheStep) {
     EXPECT_LT(std::abs(on.x[2] - q2_exact), 100.0 * o.rtol) << label(kind);
     // Resolving 200 rad/s over 3 s to rtol 1e-8 takes many more steps than the decay alone.
     EXPECT_GT(on.stats.steps, 3 * alone.stats.steps) << label(kind);
+    // A system of quadratures only keeps them under control (nothing else could choose the step):
+    // Q' = cos(20 t), Q = sin(20 t) / 20.
+    class OnlyQuadrature final : public OdeSystem {
+     public:
+      int dimension() const override { return 1; }
+      bool is_quadrature(int) const override { return true; }
+      void derivatives(double t, const Eigen::Ref<const VectorXd>&,
+                       Eigen::Ref<VectorXd> xdot) override {
+        xdot[0] = std::cos(20.0 * t);
+      }
+    } only;
+    o.quadrature_error_control = false;
+    const RunResult q = solve(kind, o, only, VectorXd::Zero(1), kEnd);
+    ASSERT_EQ(q.status, StepStatus::kOk) << label(kind);
+    EXPECT_LT(std::abs(q.x[0] - std::sin(20.0 * kEnd) / 20.0), 1e-6) << label(kind);
   }
 }
 

@@ -117,7 +117,8 @@ StepStatus Dop853Integrator::step(double t_stop) {
     h_ = options_.initial_step > 0.0
              ? options_.initial_step
              : integrator_checks::initial_step(*system_, t_, x_, trial_[0], t_stop, options_,
-                                               mask_, order(), stage_, x_new_, stats_.rhs_evaluations);
+                                               mask_, order(), stage_, x_new_,
+                                               stats_.rhs_evaluations);
   }
   const double h_floor = options_.min_step * (std::abs(t_) + 1.0);
   h_ = std::max(h_, h_floor);

@@ -6,7 +6,9 @@
 // err3 = h sum_j (b_j - bhh_j) k_j (a 3rd-order one), both scaled componentwise by
 // sc_i = atol + rtol * max(|x_i|, |x_new_i|), the error norm is
 //   |err5|^2 / sqrt(n (|err5|^2 + 0.01 |err3|^2)),
-// which behaves like the 5th-order estimate where the 3rd-order one is of the same size, and
+// with n and the sums over the components that are not quadratures (all of them with
+// IntegratorOptions::quadrature_error_control), which behaves like the 5th-order estimate where
+// the 3rd-order one is of the same size, and
 // never lets a step pass on a vanishing 5th-order estimate alone. Step-size control is dop853.f's:
 // h_new = h / fac, fac = err^(1/8) / 0.9 clamped to [1/6, 3] (h_new in [h / 3, 6 h]), no growth
 // right after a rejection; the initial step as in Hairer's hinit (with RMS norms).

@@ -3,7 +3,8 @@
 //
 // The 5th-order solution is propagated (local extrapolation) and the embedded 4th-order one only
 // estimates the error, measured as sqrt(mean((err_i / sc_i)^2)) with
-// sc_i = atol + rtol * max(|x_i|, |x_new_i|). Step-size control is Hairer's PI controller
+// sc_i = atol + rtol * max(|x_i|, |x_new_i|), the mean over the components that are not
+// quadratures (all with IntegratorOptions::quadrature_error_control). Step-size control is Hairer's PI controller
 // (safety 0.9, factor in [0.2, 10], beta 0.04), no growth right after a rejection, initial step
 // as in Hairer's hinit (with RMS norms) when initial_step is 0. Dense output is Hairer's
 // 4th-order continuous extension ("contd5"), built from the stages already computed.

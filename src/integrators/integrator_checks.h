@@ -122,7 +122,8 @@ inline StepTarget step_target(double t, double h, double t_stop, double max_step
 
 // The components the local error test reads (IntegratorOptions::quadrature_error_control): a
 // weight of 1 for each, 0 for a declared quadrature left out, and their count. With every weight 1
-// a weighted norm is bitwise the unweighted one.
+// a weighted norm is bitwise the unweighted one. A system of quadratures only keeps them all
+// (as CVODE then integrates them as its state, under control).
 struct ErrorMask {
   Eigen::ArrayXd weight;
   double count = 0.0;
@@ -135,7 +136,8 @@ inline ErrorMask error_mask(const OdeSystem& system, Eigen::Index n,
     for (Eigen::Index i = 0; i < n; ++i)
       if (system.is_quadrature(static_cast<int>(i))) mask.weight(i) = 0.0;
   }
-  mask.count = std::max(1.0, mask.weight.sum());  // a system of quadratures only: no division by 0
+  if (mask.weight.sum() == 0.0) mask.weight.setOnes();
+  mask.count = std::max(1.0, mask.weight.sum());  // n = 0: no division by 0
   return mask;
 }
 

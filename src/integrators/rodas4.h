@@ -13,11 +13,14 @@
 // |x_j|))), once per accepted point (a rejected step retries with the same J). Columns of states
 // that OdeSystem::is_quadrature() declares (integrals no derivative depends on) are zero in J and
 // are not perturbed; their rows are then solved by substitution, so the LU is only over the states
-// that feed back. Cost per accepted step: 5 stage evaluations, one at the new point (the next
-// step's first stage and the dense output's end slope), n_feedback + 1 for J and f_t.
+// that feed back. Columns the system gives exactly (OdeSystem::exact_jacobian_columns: the
+// closed loop's adaptive parameters) are taken from it instead of differenced. Cost per accepted
+// step: 5 stage evaluations, one at the new point (the next step's first stage and the dense
+// output's end slope), n_feedback + 1 for J and f_t, less the exact columns.
 //
 // The error is measured as in dopri5, sqrt(mean((err_i / sc_i)^2)) with sc_i = atol + rtol *
-// max(|x0_i|, |x1_i|). Step-size control is Hairer's for rodas: h_new = h / factor with
+// max(|x0_i|, |x1_i|), over the components that are not quadratures (all of them with
+// IntegratorOptions::quadrature_error_control). Step-size control is Hairer's for rodas: h_new = h / factor with
 // factor = err^(1/4) / 0.9 clamped to [1/6, 5] (h_new in [0.2 h, 6 h]), Gustafsson's predictive
 // controller from the second accepted step, and no growth right after a rejection. Dense output
 // is the cubic Hermite interpolant of x and f at the ends of the step (a continuous extension of
