@@ -276,7 +276,9 @@ TEST(SweepRun, ResultsDoNotDependOnTheNumberOfThreads) {
 }
 
 TEST(SweepRun, AnInterruptedSweepResumesWithoutLosingOrRepeatingRows) {
-  const SweepPlan plan = plan_of(small_sweep(10));
+  // 200 runs: the stop below comes from the progress callback on the committing thread, and the
+  // workers must not finish every run before it wakes (20 runs of ~1 ms did on a loaded machine).
+  const SweepPlan plan = plan_of(small_sweep(100));
   const fs::path whole = fresh_dir("whole"), part = fresh_dir("part");
   ASSERT_TRUE(run_sweep(plan, {.threads = 2, .output = whole}).complete);
 
@@ -287,7 +289,7 @@ TEST(SweepRun, AnInterruptedSweepResumesWithoutLosingOrRepeatingRows) {
   const SweepOutcome o1 = run_sweep(plan, first);
   ASSERT_FALSE(o1.complete);
   ASSERT_GE(o1.records.size(), 5u);
-  ASSERT_LT(o1.records.size(), 20u);
+  ASSERT_LT(o1.records.size(), 200u);
   ASSERT_TRUE(fs::exists(part / "runs.csv.partial"));
   ASSERT_FALSE(fs::exists(part / "runs.csv"));
   // A torn last line, as a kill during a write leaves it.
@@ -301,7 +303,7 @@ TEST(SweepRun, AnInterruptedSweepResumesWithoutLosingOrRepeatingRows) {
 
   // Running the complete sweep again runs nothing and keeps the file.
   const SweepOutcome o3 = run_sweep(plan, {.threads = 2, .output = part});
-  EXPECT_EQ(o3.resumed, 20);
+  EXPECT_EQ(o3.resumed, 200);
   EXPECT_EQ(read(whole / "runs.csv"), read(part / "runs.csv"));
   fs::remove_all(whole);
   fs::remove_all(part);
