@@ -228,19 +228,36 @@ class Kernel final : public DynamicsKernel {
       return;
     }
     const Eigen::Map<const Vec> qe(q + 3, n()), qed(qdp + 3, n());
-    const Eigen::Map<const VecD> qd(qdp, 3 + n());
     const double r = p_.r, m2 = p_.m2, mu = p_.mu, g = p_.g, l = t.l, s = t.s, c = t.c;
     const double xd = qdp[0], phd = qdp[1], thd = qdp[2];
-
-    MatD md(3 + n(), 3 + n());
-    fill_mass_rate(t, qdp, md);
-    f.noalias() = -md * qd;
 
     const double gp = m2 * t.p_l + mu * (0.5 * l * l + l * t.l2q);
     const Row tip_span = tip_load_ + (mu * l) * l2_;  // m2 Psi_l + mu l Lambda_2
     const double tip_span_qed = tip_span.dot(qed), l2qed = l2_.dot(qed);
     const Vec l22qd = l22_ * qed;
     const Vec l33q = l33_ * qe;
+
+    // -Mdot qdot from the entries of fill_mass_rate without forming Mdot: Mdot00 = Mdot12 = 0,
+    // its mode rows are r0 = -c thd tip_span - s mu ld Lambda_2, r1 = -r mu (ld Lambda_2 +
+    // qed' Lambda_12), r2 = 0, and its mode block mu ld Lambda_22.
+    const double ld = -r * phd;
+    const double l1qd = l1_.dot(qed), l21qd = l21_.dot(qed);
+    const double pld = ld + psi_.dot(qed);
+    const double md01 = r * (c * thd * (m2 + mu * (l + t.l1q)) + s * mu * (ld + l1qd));
+    const double md02 = s * thd * gp - c * (m2 * pld + mu * (l * ld + ld * t.l2q + l * l2qed));
+    const double md11 =
+        r * r * mu * (2.0 * l1qd + 2.0 * qed.dot(t.l11q) / l - t.q11q * ld / (l * l));
+    const double md22 = 2.0 * m2 * t.p_l * pld +
+                        mu * (l * l * ld + 4.0 * l * ld * t.l21q + 2.0 * l * l * l21qd +
+                              ld * t.q22q + 2.0 * l * qed.dot(t.l22q));
+    const Vec l12t_qed = l12_.transpose() * qed;  // r1' = -r mu (ld Lambda_2' + Lambda_12' qed)
+    const double r0_qed = -c * thd * tip_span_qed - s * mu * ld * l2qed;
+    const double r1_qed = -r * mu * (ld * l2qed + qed.dot(l12t_qed));
+    f(0) = -(md01 * phd + md02 * thd + r0_qed);
+    f(1) = -(md01 * xd + md11 * phd + r1_qed);
+    f(2) = -(md02 * xd + md22 * thd);
+    mode_tail(f) = (xd * c * thd) * tip_span.transpose() + (xd * s * mu * ld) * l2_.transpose() +
+                   (phd * r * mu) * (ld * l2_.transpose() + l12t_qed) - (mu * ld) * l22qd;
 
     const double dt_dth =
         xd * phd * r * c * (m2 + mu * (l + t.l1q)) + xd * thd * s * gp - xd * c * tip_span_qed;
