@@ -31,6 +31,9 @@ void MassivePayload::rigid_terms(const VectorRef& q, const VectorRef& qdot, Rigi
   const int n = modes();
   assert(q.size() == 3 + n && qdot.size() == 3 + n);
   const double s = std::sin(q(2)), c = std::cos(q(2));
+  out.theta = q(2);
+  out.sin_theta = s;
+  out.cos_theta = c;
   const double l = length_ - r_ * q(1);
   const double phid = qdot(1), thd = qdot(2);
   double l1q = 0.0, l2q = 0.0, q11q = 0.0, q33q = 0.0;
@@ -72,8 +75,10 @@ void MassivePayload::rigid_terms(const VectorRef& q, const VectorRef& qdot, Rigi
 
 void MassivePayload::payload_terms(const RigidTerms& rigid, double theta, double theta_dot,
                                    PayloadTerms& out) const {
-  // J_rigid, its inverse and its rate with one sin and cos.
-  const double s = std::sin(theta), c = std::cos(theta);
+  // J_rigid, its inverse and its rate with one sin and cos, rigid_terms' at the same angle.
+  const bool same = theta == rigid.theta;
+  const double s = same ? rigid.sin_theta : std::sin(theta);
+  const double c = same ? rigid.cos_theta : std::cos(theta);
   out.jacobian = detail::jacobian_from_trig(r_, s, c);
   out.jacobian_inverse = detail::jacobian_inverse_from_trig(r_, theta, c);
   const Eigen::Matrix2d& ji = out.jacobian_inverse;

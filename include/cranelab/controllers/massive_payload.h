@@ -38,6 +38,9 @@ struct RigidTerms {
   Eigen::Matrix2d mass_rate = Eigen::Matrix2d::Zero();  // Mdot_rr along the same rates
   Eigen::Matrix2d coriolis = Eigen::Matrix2d::Zero();   // C_r
   Eigen::Vector2d gravity = Eigen::Vector2d::Zero();    // G_r [N, N m]
+  // The sway angle these were computed at and its sine and cosine, which payload_terms reuses at
+  // the same angle.
+  double theta = 0.0, sin_theta = 0.0, cos_theta = 1.0;
 };
 
 // (3.4) at one (q, qdot).
