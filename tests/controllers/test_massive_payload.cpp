@@ -390,6 +390,25 @@ TEST(MassivePayload, PayloadFormReproducesTheRigidFormExactlyAndThePrintedCoriol
   }
 }
 
+// payload_terms reuses rigid_terms' sin/cos only at the angle they were taken at: at another
+// angle its Jacobian is that angle's, as if the sin/cos had not been kept.
+TEST(MassivePayload, PayloadTermsAtAnotherAngleUseThatAngle) {
+  const CraneParams p;
+  const CraneModel model(p);
+  const MassivePayload mp(p);
+  std::mt19937 rng(test_seed(14));
+  for (int trial = 0; trial < 5; ++trial) {
+    const State s = random_state(rng, model);
+    RigidTerms rt;
+    mp.rigid_terms(s.q, s.qdot, rt);
+    for (const double theta : {s.q(2), s.q(2) + 0.3}) {
+      PayloadTerms pt;
+      mp.payload_terms(rt, theta, s.qdot(2), pt);
+      EXPECT_EQ(pt.jacobian, rigid_jacobian(p.winch_radius, theta)) << "theta " << theta;
+    }
+  }
+}
+
 TEST(MassivePayload, PayloadMassRateIsItsTimeDerivativeAndTwoCoriolisPlusItIsSkew) {
   std::mt19937 rng(test_seed(11));
   for (const CraneParams& p : parameter_sets()) {
