@@ -139,12 +139,8 @@ class CraneOde final : public OdeSystem {
     const auto q = x.head(d);
     const auto qd = x.segment(d, d);
     const double ti = clock_.input_time(t);
-    const Eigen::Vector2d u_law = [&] {
-      source_.evaluate(ti, x, zdot_scratch_, out_);
-      return out_.u;
-    }();
-    if (!source_.input_state_slope(ti, x, u_law, du_dz_)) return false;
-    const Eigen::Vector2d u = source_.limit(u_law);
+    const Eigen::Vector2d u = source_.evaluate(ti, x, zdot_scratch_, out_);  // applied (limited)
+    if (!source_.input_state_slope(ti, x, out_.u, du_dz_)) return false;
     for (int j = 0; j < 2; ++j) {
       const double delta = 1.0 + std::abs(u(j));
       Eigen::Vector2d probe = u;
