@@ -222,14 +222,9 @@ void ArkodeDirkIntegrator::initialize(OdeSystem& system, double t0, const Eigen:
   // (IntegratorOptions::quadrature_error_control), they get a weight of 1e-300 in ARKODE's norms
   // and the others sqrt(n / m) / (rtol |y_i| + atol), m of n controlled, so that ARKODE's RMS over
   // all n components is the RMS over the m (the error test of the system without them).
-  error_scale_.setOnes(n);
-  for (sunindextype i = 0; i < n; ++i) {
-    if (!options_.quadrature_error_control && system.is_quadrature(static_cast<int>(i)))
-      error_scale_(i) = 0.0;
-  }
-  const double controlled = error_scale_.sum();
-  if (controlled < static_cast<double>(n) && controlled > 0.0) {
-    error_scale_ *= std::sqrt(static_cast<double>(n) / controlled);
+  const integrator_checks::ErrorMask mask = integrator_checks::error_mask(system, n, options_);
+  if (mask.count < static_cast<double>(n)) {
+    error_scale_ = mask.weight * std::sqrt(static_cast<double>(n) / mask.count);
     check(ARKStepWFtolerances(arkode_, &ArkodeDirkIntegrator::error_weights),
           "ARKStepWFtolerances");
   } else {
