@@ -1,6 +1,7 @@
-// The LU behind CVODE's, ARKODE's and rodas4's Newton iterations (src/integrators/dense_lu.h)
-// against Eigen's PartialPivLU: the same factors to the bit where Eigen runs the same unblocked
-// algorithm (n <= 16), the same solutions to round-off above; and its SUNDIALS wrapper
+// The LU behind CVODE's, ARKODE's, rodas4's and radau5's Newton iterations
+// (src/integrators/dense_lu.h) against Eigen's PartialPivLU: the same factors to the bit where
+// Eigen runs the same unblocked algorithm (n <= 16), the same solutions to round-off above, and
+// for complex matrices the same solutions to round-off; and its SUNDIALS wrapper
 // (src/integrators/dense_lu_solver.h) against SUNDIALS' own dense solver on the same matrices: the
 // same solution to round-off, the same zero-pivot convention, an in-place solve, and no heap
 // allocation per setup or solve.
@@ -176,6 +177,36 @@ TEST(DenseLu, EliminatesATrailingDiagonalBlockAndSolvesAsEigenDoes) {
         EXPECT_LE((x - xr).norm(), 20.0 * (m + k) * cond * eps * xr.norm())
             << m << " + " << k << ", d = " << d;
       }
+    }
+  }
+}
+
+// The complex factorisation (radau5's E2 = (alpha + i beta) / h I - J): the solution of Eigen's
+// complex PartialPivLU within cond(A) eps, with and without a trailing diagonal block, and a
+// residual at round-off.
+TEST(ComplexDenseLu, SolvesAsEigenDoesWithAndWithoutADiagonalBlock) {
+  std::mt19937 rng(29);
+  const double eps = std::numeric_limits<double>::epsilon();
+  const std::complex<double> shift(2.68, 3.05);
+  for (const auto& [m, k] : std::vector<std::pair<int, int>>{{6, 12}, {10, 0}, {20, 0}, {4, 3}}) {
+    cranelab::ComplexDenseLu lu(m + k);
+    for (int trial = 0; trial < 10; ++trial) {
+      const Eigen::MatrixXd j =
+          k > 0 ? newton_matrix_with_free_block(m, k, 0.5, rng) : newton_matrix(m, rng);
+      // -J + shift I with the real structure of j: its trailing block stays diagonal.
+      Eigen::MatrixXcd a =
+          (j - Eigen::MatrixXd::Identity(m + k, m + k)).cast<std::complex<double>>();
+      a.diagonal().array() += shift;
+      ASSERT_EQ(lu.factor(a), -1);
+      EXPECT_EQ(lu.diagonal_block(), k) << m << " + " << k;
+      const Eigen::VectorXcd rhs = Eigen::VectorXcd::Random(m + k);
+      Eigen::VectorXcd x = rhs;
+      lu.solve_in_place(x);
+      const Eigen::VectorXcd xr = a.partialPivLu().solve(rhs);
+      const double cond = a.norm() * a.inverse().norm();
+      EXPECT_LE((a * x - rhs).norm(), 20.0 * (m + k) * eps * a.norm() * x.norm())
+          << m << " + " << k;
+      EXPECT_LE((x - xr).norm(), 20.0 * (m + k) * cond * eps * xr.norm()) << m << " + " << k;
     }
   }
 }

@@ -2,23 +2,43 @@
 
 #include <cassert>
 #include <cmath>
+#include <complex>
+#include <type_traits>
 #include <utility>
 
 namespace cranelab {
 namespace {
 
+using Complex = std::complex<double>;
+
+// Products and reciprocals in plain arithmetic (dense_lu.h: not std::complex's Annex G calls).
+inline double mul(double a, double b) { return a * b; }
+inline Complex mul(Complex a, Complex b) {
+  return {a.real() * b.real() - a.imag() * b.imag(), a.real() * b.imag() + a.imag() * b.real()};
+}
+inline double reciprocal(double a) { return 1.0 / a; }
+inline Complex reciprocal(Complex a) {
+  const double m = a.real() * a.real() + a.imag() * a.imag();
+  return {a.real() / m, -a.imag() / m};
+}
+// What pivoting compares: |a|, or for complex a the squared modulus, which orders as the modulus.
+inline double magnitude(double a) { return std::abs(a); }
+inline double magnitude(Complex a) { return a.real() * a.real() + a.imag() * a.imag(); }
+
 // Plain loops over column-major storage with leading dimension ld: at n ~ 20 the per-expression
 // set-up of Eigen's vectorised segment operations (alignment peeling, a tail loop) costs more than
 // the arithmetic. Returns the first zero pivot's column, or -1.
-Eigen::Index factor_in_place(double* d, Eigen::Index n, Eigen::Index ld, int* pivots) {
+// (The real division by the pivot is kept: Eigen divides, and the factors are Eigen's to the bit.)
+template <typename Scalar>
+Eigen::Index factor_in_place(Scalar* d, Eigen::Index n, Eigen::Index ld, int* pivots) {
   Eigen::Index first_zero_pivot = -1;
   for (Eigen::Index k = 0; k < n; ++k) {
-    double* ck = d + k * ld;
+    Scalar* ck = d + k * ld;
     // The first entry of largest magnitude, as Eigen's maxCoeff (strict >, so NaN is never it).
     Eigen::Index p = k;
-    double biggest = std::abs(ck[k]);
+    double biggest = magnitude(ck[k]);
     for (Eigen::Index i = k + 1; i < n; ++i) {
-      const double v = std::abs(ck[i]);
+      const double v = magnitude(ck[i]);
       if (v > biggest) {
         biggest = v;
         p = i;
@@ -28,49 +48,62 @@ Eigen::Index factor_in_place(double* d, Eigen::Index n, Eigen::Index ld, int* pi
     if (biggest != 0.0) {
       if (p != k)
         for (Eigen::Index j = 0; j < n; ++j) std::swap(d[j * ld + k], d[j * ld + p]);
-      const double pivot = ck[k];
-      for (Eigen::Index i = k + 1; i < n; ++i) ck[i] /= pivot;
+      if constexpr (std::is_same_v<Scalar, double>) {
+        const double pivot = ck[k];
+        for (Eigen::Index i = k + 1; i < n; ++i) ck[i] /= pivot;
+      } else {
+        const Scalar inverse = reciprocal(ck[k]);
+        for (Eigen::Index i = k + 1; i < n; ++i) ck[i] = mul(ck[i], inverse);
+      }
     } else if (first_zero_pivot < 0) {
       first_zero_pivot = k;
     }
     for (Eigen::Index j = k + 1; j < n; ++j) {
-      double* cj = d + j * ld;
-      const double u = cj[k];
-      for (Eigen::Index i = k + 1; i < n; ++i) cj[i] -= u * ck[i];
+      Scalar* cj = d + j * ld;
+      const Scalar u = cj[k];
+      for (Eigen::Index i = k + 1; i < n; ++i) cj[i] -= mul(u, ck[i]);
     }
   }
   return first_zero_pivot;
 }
 
-void solve_with_factor(const double* d, Eigen::Index n, Eigen::Index ld, const int* pivots,
-                       double* x) {
+template <typename Scalar>
+void solve_with_factor(const Scalar* d, Eigen::Index n, Eigen::Index ld, const int* pivots,
+                       Scalar* x) {
   for (Eigen::Index k = 0; k < n; ++k)
     if (pivots[k] != k) std::swap(x[k], x[pivots[k]]);
   for (Eigen::Index k = 0; k < n; ++k) {  // L y = P b, L unit lower triangular
-    const double* ck = d + k * ld;
-    const double xk = x[k];
-    for (Eigen::Index i = k + 1; i < n; ++i) x[i] -= xk * ck[i];
+    const Scalar* ck = d + k * ld;
+    const Scalar xk = x[k];
+    for (Eigen::Index i = k + 1; i < n; ++i) x[i] -= mul(xk, ck[i]);
   }
   for (Eigen::Index k = n - 1; k >= 0; --k) {  // U x = y
-    const double* ck = d + k * ld;
-    x[k] /= ck[k];
-    const double xk = x[k];
-    for (Eigen::Index i = 0; i < k; ++i) x[i] -= xk * ck[i];
+    const Scalar* ck = d + k * ld;
+    if constexpr (std::is_same_v<Scalar, double>) {
+      x[k] /= ck[k];
+    } else {
+      x[k] = mul(x[k], reciprocal(ck[k]));
+    }
+    const Scalar xk = x[k];
+    for (Eigen::Index i = 0; i < k; ++i) x[i] -= mul(xk, ck[i]);
   }
 }
 
 }  // namespace
 
-Eigen::Index DenseLu::trailing_diagonal_block(const Eigen::Ref<const Eigen::MatrixXd>& a) const {
+template <typename Scalar>
+Eigen::Index BasicDenseLu<Scalar>::trailing_diagonal_block(
+    const Eigen::Ref<const Matrix>& a) const {
   const Eigen::Index n = a.rows();
   // The largest k whose trailing k x k block is diagonal with nonzero diagonal: grow it by the
   // row and column j = n - k - 1 while both vanish inside the block.
   Eigen::Index k = 0;
   while (k < n) {
     const Eigen::Index j = n - k - 1;
-    if (!(a(j, j) != 0.0)) break;
+    if (!(magnitude(a(j, j)) != 0.0)) break;
     bool clear = true;
-    for (Eigen::Index i = j + 1; i < n && clear; ++i) clear = a(i, j) == 0.0 && a(j, i) == 0.0;
+    for (Eigen::Index i = j + 1; i < n && clear; ++i)
+      clear = a(i, j) == Scalar(0) && a(j, i) == Scalar(0);
     if (!clear) break;
     ++k;
   }
@@ -80,14 +113,15 @@ Eigen::Index DenseLu::trailing_diagonal_block(const Eigen::Ref<const Eigen::Matr
   // above it in its column (A_12's column; D itself has no other entries). Else: no block.
   const Eigen::Index m = n - k;
   for (Eigen::Index i = m; i < n; ++i) {
-    const double di = std::abs(a(i, i));
+    const double di = magnitude(a(i, i));
     for (Eigen::Index r = 0; r < m; ++r)
-      if (!(di >= std::abs(a(r, i)))) return 0;  // also for NaN
+      if (!(di >= magnitude(a(r, i)))) return 0;  // also for NaN
   }
   return k;
 }
 
-Eigen::Index DenseLu::factor(const Eigen::Ref<const Eigen::MatrixXd>& a) {
+template <typename Scalar>
+Eigen::Index BasicDenseLu<Scalar>::factor(const Eigen::Ref<const Matrix>& a) {
   assert(a.rows() == lu_.rows() && a.cols() == lu_.cols());
   const Eigen::Index n = lu_.rows();
   k_ = trailing_diagonal_block(a);
@@ -96,48 +130,52 @@ Eigen::Index DenseLu::factor(const Eigen::Ref<const Eigen::MatrixXd>& a) {
     return factor_in_place(lu_.data(), n, n, pivots_.data());
   }
   const Eigen::Index m = n - k_, k = k_;
-  for (Eigen::Index i = 0; i < k; ++i) d_inverse_[i] = 1.0 / a(m + i, m + i);
+  for (Eigen::Index i = 0; i < k; ++i) d_inverse_[i] = reciprocal(a(m + i, m + i));
   for (Eigen::Index i = 0; i < k; ++i)
     for (Eigen::Index r = 0; r < m; ++r) a12_[i * m + r] = a(r, m + i);
   for (Eigen::Index j = 0; j < m; ++j)
-    for (Eigen::Index i = 0; i < k; ++i) c_[j * k + i] = a(m + i, j) * d_inverse_[i];
+    for (Eigen::Index i = 0; i < k; ++i) c_[j * k + i] = mul(a(m + i, j), d_inverse_[i]);
   // S = A_11 - A_12 D^-1 A_21 in the leading m x m corner of lu_.
-  double* s = lu_.data();
+  Scalar* s = lu_.data();
   for (Eigen::Index j = 0; j < m; ++j) {
-    double* sj = s + j * n;
+    Scalar* sj = s + j * n;
     for (Eigen::Index r = 0; r < m; ++r) sj[r] = a(r, j);
     for (Eigen::Index i = 0; i < k; ++i) {
-      const double cij = c_[j * k + i];
-      const double* a12i = a12_.data() + i * m;
-      for (Eigen::Index r = 0; r < m; ++r) sj[r] -= a12i[r] * cij;
+      const Scalar cij = c_[j * k + i];
+      const Scalar* a12i = a12_.data() + i * m;
+      for (Eigen::Index r = 0; r < m; ++r) sj[r] -= mul(a12i[r], cij);
     }
   }
   for (Eigen::Index i = 0; i < k; ++i) pivots_(m + i) = static_cast<int>(m + i);
   return factor_in_place(s, m, n, pivots_.data());
 }
 
-void DenseLu::solve_in_place(Eigen::Ref<Eigen::VectorXd> b) const {
+template <typename Scalar>
+void BasicDenseLu<Scalar>::solve_in_place(Eigen::Ref<Vector> b) const {
   assert(b.size() == lu_.rows());
   const Eigen::Index n = lu_.rows();
-  double* x = b.data();
+  Scalar* x = b.data();
   if (k_ == 0) {
     solve_with_factor(lu_.data(), n, n, pivots_.data(), x);
     return;
   }
   const Eigen::Index m = n - k_, k = k_;
-  double* t = x + m;  // b_2, then D^-1 b_2, then x_2
-  for (Eigen::Index i = 0; i < k; ++i) t[i] *= d_inverse_[i];
+  Scalar* t = x + m;  // b_2, then D^-1 b_2, then x_2
+  for (Eigen::Index i = 0; i < k; ++i) t[i] = mul(t[i], d_inverse_[i]);
   for (Eigen::Index i = 0; i < k; ++i) {  // b_1 - A_12 D^-1 b_2
-    const double ti = t[i];
-    const double* a12i = a12_.data() + i * m;
-    for (Eigen::Index r = 0; r < m; ++r) x[r] -= a12i[r] * ti;
+    const Scalar ti = t[i];
+    const Scalar* a12i = a12_.data() + i * m;
+    for (Eigen::Index r = 0; r < m; ++r) x[r] -= mul(a12i[r], ti);
   }
   solve_with_factor(lu_.data(), m, n, pivots_.data(), x);  // x_1 = S^-1 (...)
   for (Eigen::Index j = 0; j < m; ++j) {                   // x_2 = D^-1 b_2 - D^-1 A_21 x_1
-    const double xj = x[j];
-    const double* cj = c_.data() + j * k;
-    for (Eigen::Index i = 0; i < k; ++i) t[i] -= cj[i] * xj;
+    const Scalar xj = x[j];
+    const Scalar* cj = c_.data() + j * k;
+    for (Eigen::Index i = 0; i < k; ++i) t[i] -= mul(cj[i], xj);
   }
 }
+
+template class BasicDenseLu<double>;
+template class BasicDenseLu<std::complex<double>>;
 
 }  // namespace cranelab

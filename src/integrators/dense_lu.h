@@ -1,5 +1,6 @@
 // Private: LU factorisation with partial pivoting of the small dense Newton matrices of the
-// implicit integrators (CVODE and ARKODE through dense_lu_solver.h, and rodas4), n ~ 10-40.
+// implicit integrators (CVODE and ARKODE through dense_lu_solver.h, rodas4 and radau5), n ~ 10-40;
+// real, or complex for the complex-conjugate pair of radau5's eigenvalue-transformed Newton system.
 //
 // The algorithm is Eigen's own unblocked PartialPivLU (Golub & Van Loan, Algorithm 3.4.1, LAPACK's
 // dgetf2): column k takes the first entry of largest magnitude as its pivot, rows are swapped in
@@ -23,24 +24,37 @@
 //
 // A pivot that is exactly zero is recorded, as Eigen does, and that column is left unscaled; a
 // solve then divides by it and returns non-finite values. No heap allocation after construction.
+//
+// Complex scalars (ComplexDenseLu) pivot on the modulus, as Eigen does, and multiply by the
+// pivot's reciprocal written out in real arithmetic: std::complex's operator* and operator/
+// follow C's Annex G (a call that checks for infinities and NaN at every product), which would
+// cost more than the elimination itself. The factors then agree with Eigen's to round-off, not to
+// the bit.
 #pragma once
+
+#include <complex>
 
 #include <Eigen/Core>
 
 namespace cranelab {
 
-class DenseLu {
+template <typename Scalar>
+class BasicDenseLu {
  public:
-  DenseLu() = default;
-  explicit DenseLu(Eigen::Index n) : lu_(n, n), pivots_(n), a12_(n * n), c_(n * n), d_inverse_(n) {}
+  using Matrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+  using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+
+  BasicDenseLu() = default;
+  explicit BasicDenseLu(Eigen::Index n)
+      : lu_(n, n), pivots_(n), a12_(n * n), c_(n * n), d_inverse_(n) {}
 
   Eigen::Index size() const { return lu_.rows(); }
 
   // Factors the n x n matrix a. Returns -1, or the (0-based) column of the first zero pivot.
-  Eigen::Index factor(const Eigen::Ref<const Eigen::MatrixXd>& a);
+  Eigen::Index factor(const Eigen::Ref<const Matrix>& a);
 
   // b <- A^-1 b with the last factorisation.
-  void solve_in_place(Eigen::Ref<Eigen::VectorXd> b) const;
+  void solve_in_place(Eigen::Ref<Vector> b) const;
 
   // The size k of the trailing diagonal block the last factorisation eliminated (0: none, the
   // whole matrix was factored).
@@ -48,18 +62,24 @@ class DenseLu {
   // P A = L U packed as Eigen's PartialPivLU::matrixLU(), and the row swapped with row k at step
   // k, of the matrix factored: A itself, or with diagonal_block() > 0 the Schur complement (its
   // leading (n - k) x (n - k) corner).
-  const Eigen::MatrixXd& packed() const { return lu_; }
+  const Matrix& packed() const { return lu_; }
   const Eigen::VectorXi& transpositions() const { return pivots_; }
 
  private:
-  Eigen::Index trailing_diagonal_block(const Eigen::Ref<const Eigen::MatrixXd>& a) const;
+  Eigen::Index trailing_diagonal_block(const Eigen::Ref<const Matrix>& a) const;
 
-  Eigen::MatrixXd lu_;  // the factors, leading dimension n (of the leading m x m corner)
+  Matrix lu_;  // the factors, leading dimension n (of the leading m x m corner)
   Eigen::VectorXi pivots_;
   Eigen::Index k_ = 0;         // the eliminated diagonal block's size; m = n - k_
-  Eigen::VectorXd a12_;        // A_12, m x k column-major (leading dimension m)
-  Eigen::VectorXd c_;          // D^-1 A_21, k x m column-major (leading dimension k)
-  Eigen::VectorXd d_inverse_;  // 1 / d_i
+  Vector a12_;        // A_12, m x k column-major (leading dimension m)
+  Vector c_;          // D^-1 A_21, k x m column-major (leading dimension k)
+  Vector d_inverse_;  // 1 / d_i
 };
+
+using DenseLu = BasicDenseLu<double>;
+using ComplexDenseLu = BasicDenseLu<std::complex<double>>;
+
+extern template class BasicDenseLu<double>;
+extern template class BasicDenseLu<std::complex<double>>;
 
 }  // namespace cranelab
