@@ -23,10 +23,6 @@ constexpr double kFactorMin = 1.0 / 6.0;  // h_new <= 6 h
 constexpr double kFactorMax = 5.0;        // h_new >= 0.2 h
 constexpr double kMinErrorAccepted = 1e-2;
 
-double increment(double v) {
-  return std::sqrt(std::numeric_limits<double>::epsilon() * std::max(1e-5, std::abs(v)));
-}
-
 }  // namespace
 
 Rodas4Integrator::Rodas4Integrator(const IntegratorOptions& options) : options_(options) {}
@@ -35,33 +31,14 @@ void Rodas4Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
   integrator_checks::require_dimension(name(), system, x0);
   system_ = &system;
   const int n = static_cast<int>(x0.size());
-  feedback_.clear();
-  quadrature_.clear();
-  for (int i = 0; i < n; ++i) (system.is_quadrature(i) ? quadrature_ : feedback_).push_back(i);
-  const int nf = static_cast<int>(feedback_.size());
+  jacobian_.initialize(system, n);
+  const int nf = jacobian_.feedback_count();
   for (Eigen::VectorXd* v : {&x_, &f0_, &x_new_, &f1_, &stage_, &rhs_, &ft_, &scratch_, &dense_x0_,
                              &dense_f0_, &dense_x1_, &dense_f1_}) {
     v->setZero(n);
   }
   for (Eigen::VectorXd& k : k_) k.setZero(n);
-  jacobian_.setZero(n, nf);
-  // The exact columns as feedback columns c (feedback_ is ascending): a contiguous run.
-  const OdeSystem::ColumnRange range = system.exact_jacobian_columns();
-  exact_first_ = 0;
-  exact_.resize(n, 0);
-  if (range.count > 0) {
-    const auto first = std::find(feedback_.begin(), feedback_.end(), range.first);
-    const auto c = static_cast<int>(first - feedback_.begin());
-    const bool contiguous = first != feedback_.end() && c + range.count <= nf &&
-                            feedback_[c + range.count - 1] == range.first + range.count - 1;
-    if (contiguous) {
-      exact_first_ = c;
-      exact_.setZero(n, range.count);
-    }
-  }
   g_block_.setZero(nf, nf);
-  minus_jff_.setZero(nf, nf);
-  jqf_.setZero(static_cast<Eigen::Index>(quadrature_.size()), nf);
   block_k_.setZero(nf);
   lu_ = DenseLu(nf);
   mask_ = integrator_checks::error_mask(system, n, options_);
@@ -91,43 +68,25 @@ void Rodas4Integrator::restart(double t, const Eigen::VectorXd& x) {
 }
 
 void Rodas4Integrator::build_jacobian() {
-  const int n_exact = static_cast<int>(exact_.cols());
-  const bool exact = n_exact > 0 && system_->jacobian_columns(t_, x_, f0_, exact_);
-  if (exact) jacobian_.middleCols(exact_first_, n_exact) = exact_;
-  long differenced = 0;
-  for (int c = 0; c < static_cast<int>(feedback_.size()); ++c) {
-    if (exact && c >= exact_first_ && c < exact_first_ + n_exact) continue;
-    ++differenced;
-    const int j = feedback_[c];
-    const double saved = x_(j);
-    const double delta = increment(saved);
-    x_(j) = saved + delta;
-    system_->derivatives(t_, x_, scratch_);
-    x_(j) = saved;
-    jacobian_.col(c) = (scratch_ - f0_) / delta;
-  }
-  const double dt = increment(t_);
+  const long differenced = jacobian_.build(*system_, t_, x_, f0_, scratch_);
+  const double dt = DifferenceJacobian::increment(t_);
   system_->derivatives(t_ + dt, x_, scratch_);
   ft_ = (scratch_ - f0_) / dt;
-  const int nf = static_cast<int>(feedback_.size());
-  for (int b = 0; b < nf; ++b)
-    for (int a = 0; a < nf; ++a) minus_jff_(a, b) = -jacobian_(feedback_[a], b);
-  for (int q = 0; q < static_cast<int>(quadrature_.size()); ++q)
-    jqf_.row(q) = jacobian_.row(quadrature_[q]);
   stats_.rhs_evaluations += differenced + 1;
   ++stats_.jacobian_evaluations;
   jacobian_current_ = true;
 }
 
 void Rodas4Integrator::solve(Eigen::VectorXd& r, Eigen::VectorXd& k) {
-  const int nf = static_cast<int>(feedback_.size());
-  for (int a = 0; a < nf; ++a) block_k_(a) = r(feedback_[a]);
+  const std::vector<int>& feedback = jacobian_.feedback();
+  const int nf = jacobian_.feedback_count();
+  for (int a = 0; a < nf; ++a) block_k_(a) = r(feedback[a]);
   lu_.solve_in_place(block_k_);
-  for (int a = 0; a < nf; ++a) k(feedback_[a]) = block_k_(a);
+  for (int a = 0; a < nf; ++a) k(feedback[a]) = block_k_(a);
   // Quadrature rows: (1 / (h gamma)) k_q - J_qF k_F = r_q.
-  for (int q = 0; q < static_cast<int>(quadrature_.size()); ++q) {
-    const int i = quadrature_[q];
-    k(i) = (r(i) + jqf_.row(q).dot(block_k_)) / gamma_h_inverse_;
+  for (int q = 0; q < jacobian_.quadrature_count(); ++q) {
+    const int i = jacobian_.quadrature()[q];
+    k(i) = (r(i) + jacobian_.jqf().row(q).dot(block_k_)) / gamma_h_inverse_;
   }
 }
 
@@ -167,7 +126,7 @@ void Rodas4Integrator::stage_rhs(const Eigen::VectorXd& f, double h) {
 
 double Rodas4Integrator::attempt(double h, double t_new) {
   gamma_h_inverse_ = 1.0 / (h * kGamma);
-  g_block_ = minus_jff_;
+  g_block_ = jacobian_.minus_jff();
   g_block_.diagonal().array() += gamma_h_inverse_;
   lu_.factor(g_block_);
   // A singular G (a zero pivot) shows as a non-finite solution below, a nearly singular one as a

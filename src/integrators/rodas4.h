@@ -32,13 +32,12 @@
 // non-finite step. On a non-kOk status time() and state() stay at the last accepted step.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
 
 #include "cranelab/integrator.h"
 #include "integrator_checks.h"
 #include "dense_lu.h"
+#include "difference_jacobian.h"
 #include "rodas4_tableau.h"
 
 namespace cranelab {
@@ -96,21 +95,12 @@ class Rodas4Integrator final : public Integrator {
   bool jacobian_current_ = false;  // J and f_t belong to (t_, x_)
   long steps_since_initialize_ = 0;
 
-  std::vector<int> feedback_;    // states whose columns of J are perturbed
-  std::vector<int> quadrature_;  // the others
+  DifferenceJacobian jacobian_;  // J at the feedback columns (difference_jacobian.h)
   double gamma_h_inverse_ = 0.0; // 1 / (h gamma) of the factorised G
 
   Eigen::VectorXd x_, f0_, x_new_, f1_, stage_, rhs_, ft_, scratch_;
   Eigen::VectorXd k_[kStages];
-  Eigen::MatrixXd jacobian_;     // n x n_feedback: df/dx at the feedback columns
-  // Columns the system gives exactly (OdeSystem::exact_jacobian_columns): the feedback columns
-  // exact_first_ .. exact_first_ + exact_.cols() - 1 of jacobian_, not differenced when given.
-  int exact_first_ = 0;
-  Eigen::MatrixXd exact_;
   Eigen::MatrixXd g_block_;      // G restricted to the feedback states
-  Eigen::MatrixXd minus_jff_;    // -J at the feedback rows and columns, gathered per Jacobian
-  // J at the quadrature rows and feedback columns, row-major: the solves' substitutions.
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jqf_;
   DenseLu lu_;
   Eigen::VectorXd block_k_;
   // Dense output: the step's end values and slopes.
