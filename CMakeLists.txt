@@ -26,6 +26,7 @@ add_library(cranelab
   src/integrators/dopri5.cpp
   src/integrators/rodas4.cpp
   src/integrators/difference_jacobian.cpp
+  src/integrators/radau5.cpp
   src/integrators/dop853.cpp
   src/integrators/cvode_integrator.cpp
   src/integrators/arkode_integrator.cpp

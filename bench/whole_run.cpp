@@ -379,6 +379,10 @@ void bench_scenario(const std::string& path, int repeats, double rk4_step, doubl
     add("rodas4", "rtol 1e-06, atol 1e-08", loose);
   }
 
+  SimulationOptions radau = base;
+  radau.integrator = IntegratorKind::kRadau5;
+  add("radau5", tol, radau);
+
   for (const auto& [table, table_name] :
        {std::pair{cranelab::ArkodeDirkTable::kArk436L2SA, "ARK436L2SA"},
         std::pair{cranelab::ArkodeDirkTable::kArk548L2SA, "ARK548L2SA"}}) {

@@ -11,6 +11,8 @@ endfunction()
 
 cranelab_add_test(test_integrators test_integrators.cpp)
 cranelab_add_test(test_rodas4 test_rodas4.cpp)
+cranelab_add_test(test_radau5 test_radau5.cpp)
+target_include_directories(test_radau5 PRIVATE ${PROJECT_SOURCE_DIR}/src/integrators)
 # The tableau is a private header of the library.
 target_include_directories(test_rodas4 PRIVATE ${PROJECT_SOURCE_DIR}/src/integrators)
 cranelab_add_test(test_dop853 test_dop853.cpp)

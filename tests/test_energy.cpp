@@ -76,6 +76,19 @@ constexpr double kTightAtol = 1e-14;
 // start, must be resolved, an implicit method gains nothing on it, so it is not in CTest).
 constexpr double kRodas4Rtol = 1e-10;
 constexpr double kRodas4Atol = 1e-12;
+// RADAU5's error test reads radau5.f's transformed tolerance 0.1 rtol^(2/3): 2.2e-10 at rtol 1e-13.
+constexpr double kRadau5Rtol = 1e-13;
+constexpr double kRadau5Atol = 1e-15;
+double run_rtol(IntegratorKind kind, double tight) {
+  return kind == IntegratorKind::kRodas4 ? kRodas4Rtol
+         : kind == IntegratorKind::kRadau5 ? kRadau5Rtol
+                                           : tight;
+}
+double run_atol(IntegratorKind kind, double tight) {
+  return kind == IntegratorKind::kRodas4 ? kRodas4Atol
+         : kind == IntegratorKind::kRadau5 ? kRadau5Atol
+                                           : tight;
+}
 // RK4 step for the conservation runs: omega_max h = 267 x 1e-4 = 0.027, energy error per period
 // ~(omega h)^6 / 72 ~ 5e-12 of the mode's energy, which is a small part of the scale.
 constexpr double kRk4ConservationStep = 1e-4;
@@ -309,10 +322,9 @@ TEST_P(Conservation, EnergyMinusInputWorkIsConstant) {
   OpenLoopInput input;
   input.tau.terms.push_back(constant(s.holding_torque));
   constexpr double kDuration = 36.0;
-  const bool rodas = kind == IntegratorKind::kRodas4;
   const SimulationOptions opt =
-      sim_options(kind, kDuration, rodas ? kRodas4Rtol : kTightRtol,
-                  rodas ? kRodas4Atol : kTightAtol, kRk4ConservationStep);
+      sim_options(kind, kDuration, run_rtol(kind, kTightRtol), run_atol(kind, kTightAtol),
+                  kRk4ConservationStep);
   const SimulationResult r = Simulator(model, input, opt).run(s.q, s.qdot);
   ASSERT_EQ(r.status, SimulationStatus::kFinished) << r.reason;
   const TimeSeries& ts = r.series;
@@ -349,9 +361,10 @@ INSTANTIATE_TEST_SUITE_P(ModesAndIntegrators, Conservation,
                            return "N" + std::to_string(std::get<0>(info.param)) + "_" +
                                   name_of(std::get<1>(info.param));
                          });
-INSTANTIATE_TEST_SUITE_P(ModesRodas4, Conservation,
+INSTANTIATE_TEST_SUITE_P(ModesOneStepImplicit, Conservation,
                          ::testing::Combine(::testing::Values(0, 2),
-                                            ::testing::Values(IntegratorKind::kRodas4)),
+                                            ::testing::Values(IntegratorKind::kRodas4,
+                                                              IntegratorKind::kRadau5)),
                          [](const auto& info) {
                            return "N" + std::to_string(std::get<0>(info.param)) + "_" +
                                   name_of(std::get<1>(info.param));
@@ -393,10 +406,9 @@ TEST(PowerBalance, EnergyChangeIsInputWorkMinusDissipation) {
   const OpenLoopInput input = sine_inputs(s.holding_torque);
   for (IntegratorKind kind :
        {IntegratorKind::kDopri5, IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4,
-        IntegratorKind::kDop853}) {
-    const bool rodas = kind == IntegratorKind::kRodas4;
-    const SimulationOptions opt = sim_options(kind, 10.0, rodas ? kRodas4Rtol : kTightRtol,
-                                              rodas ? kRodas4Atol : kTightAtol, 1e-4);
+        IntegratorKind::kDop853, IntegratorKind::kRadau5}) {
+    const SimulationOptions opt = sim_options(kind, 10.0, run_rtol(kind, kTightRtol),
+                                              run_atol(kind, kTightAtol), 1e-4);
     const SimulationResult r = Simulator(model, input, opt).run(s.q, s.qdot);
     ASSERT_EQ(r.status, SimulationStatus::kFinished) << r.reason;
     const TimeSeries& ts = r.series;

@@ -143,6 +143,9 @@ constexpr double kCvodeGlobalErrorFactor = 1000.0;
 constexpr double kRodas4GlobalErrorFactor = 20.0;
 // DOP853 (observed <= 1.5: it propagates the 8th-order solution; its estimate is of order 5).
 constexpr double kDop853GlobalErrorFactor = 20.0;
+// RADAU5 (observed <= 0.65: its error test reads radau5.f's transformed tolerance 0.1 rtol^(2/3),
+// 46x rtol at rtol 1e-8, but its 3rd-order estimate of a 5th-order solution is conservative).
+constexpr double kRadau5GlobalErrorFactor = 20.0;
 // RK4 at h = 1e-3 on systems with rates <= 2 1/s is accurate to ~3e-12; allow 1e-9.
 constexpr double kRk4Error = 1e-9;
 
@@ -154,6 +157,8 @@ double global_error_factor(IntegratorKind kind) {
       return kRodas4GlobalErrorFactor;
     case IntegratorKind::kDop853:
       return kDop853GlobalErrorFactor;
+    case IntegratorKind::kRadau5:
+      return kRadau5GlobalErrorFactor;
     default:
       return kDopri5GlobalErrorFactor;
   }
@@ -430,6 +435,7 @@ TEST_P(IntegratorTest, ReportsItsProperties) {
                              : GetParam() == IntegratorKind::kRodas4 ? 4
                              : GetParam() == IntegratorKind::kDopri5 ? 5
                              : GetParam() == IntegratorKind::kDop853 ? 8
+                             : GetParam() == IntegratorKind::kRadau5 ? 5
                                                                      : options().cvode_max_order;
   EXPECT_EQ(integrator->order(), expected_order);
 }
@@ -499,7 +505,7 @@ TEST_P(IntegratorTest, StepInterpolateAndReinitializeDoNotAllocate) {
 INSTANTIATE_TEST_SUITE_P(AllKinds, IntegratorTest,
                          ::testing::Values(IntegratorKind::kRk4, IntegratorKind::kDopri5,
                                            IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4,
-                                           IntegratorKind::kDop853),
+                                           IntegratorKind::kDop853, IntegratorKind::kRadau5),
                          [](const ::testing::TestParamInfo<IntegratorKind>& info) {
                            return label(info.param);
                          });
@@ -774,7 +780,7 @@ TEST(IntegratorComparison, CvodeIntegratesDeclaredQuadraturesOutsideItsNewtonSys
 TEST(IntegratorComparison, DerivativeAtEndIsTheSystemsRatesAtTheStepsEnd) {
   for (const IntegratorKind kind : {IntegratorKind::kRk4, IntegratorKind::kDopri5,
                                     IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4,
-                                    IntegratorKind::kDop853}) {
+                                    IntegratorKind::kDop853, IntegratorKind::kRadau5}) {
     StiffWithQuadratures system(3, true);
     auto integrator = make_integrator(kind, make_options(1e-7, 1e-9, 1e-4));
     integrator->initialize(system, 0.0, system.exact(0.0));
@@ -832,7 +838,7 @@ TEST(IntegratorComparison, QuadraturesLeftOutOfTheErrorTestDoNotChooseTheStep) {
   const double q2_exact = 0.5 * (1.0 - std::exp(-2.0 * kEnd));
   for (const IntegratorKind kind : {IntegratorKind::kDopri5, IntegratorKind::kDop853,
                                     IntegratorKind::kRodas4, IntegratorKind::kCvodeBdf,
-                                    IntegratorKind::kArkodeDirk}) {
+                                    IntegratorKind::kArkodeDirk, IntegratorKind::kRadau5}) {
     IntegratorOptions o = make_options(1e-8, 1e-10);
     Decay plain(false), with(true);
     const RunResult alone = solve(kind, o, plain, VectorXd::Ones(1), kEnd);
@@ -854,8 +860,13 @@ TEST(IntegratorComparison, QuadraturesLeftOutOfTheErrorTestDoNotChooseTheStep) {
     } else {
       EXPECT_EQ(off.x[0], alone.x[0]) << label(kind);
     }
-    EXPECT_LT(std::abs(off.x[2] - q2_exact), 100.0 * o.rtol) << label(kind);
-    EXPECT_LT(std::abs(on.x[2] - q2_exact), 100.0 * o.rtol) << label(kind);
+    // The tolerance each method's error test reads: radau5's is radau5.f's 0.1 rtol^(2/3) (46x
+    // rtol here), and a quadrature out of its test gets the accuracy of steps chosen for x: 3.5x
+    // that (Q2 decays twice as fast as x).
+    const double tolerance =
+        kind == IntegratorKind::kRadau5 ? 0.1 * std::pow(o.rtol, 2.0 / 3.0) : o.rtol;
+    EXPECT_LT(std::abs(off.x[2] - q2_exact), 100.0 * tolerance) << label(kind);
+    EXPECT_LT(std::abs(on.x[2] - q2_exact), 100.0 * tolerance) << label(kind);
     // Resolving 200 rad/s over 3 s to rtol 1e-8 takes many more steps than the decay alone.
     EXPECT_GT(on.stats.steps, 3 * alone.stats.steps) << label(kind);
     // A system of quadratures only keeps them under control (nothing else could choose the step):
@@ -980,7 +991,7 @@ TEST(IntegratorComparison, EnergyDriftOnHarmonicOscillator) {
 TEST(IntegratorFactory, ParsesAndPrintsNames) {
   for (IntegratorKind kind : {IntegratorKind::kRk4, IntegratorKind::kDopri5,
                               IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4,
-                              IntegratorKind::kDop853}) {
+                              IntegratorKind::kDop853, IntegratorKind::kRadau5}) {
     EXPECT_EQ(parse_integrator_kind(to_string(kind)), kind);
   }
   try {
@@ -1016,7 +1027,7 @@ TEST(IntegratorFactory, RejectsBadOptionsNamingThem) {
     c.spoil(options);
     for (IntegratorKind kind : {IntegratorKind::kRk4, IntegratorKind::kDopri5,
                                 IntegratorKind::kCvodeBdf, IntegratorKind::kRodas4,
-                                IntegratorKind::kDop853}) {
+                                IntegratorKind::kDop853, IntegratorKind::kRadau5}) {
       try {
         make_integrator(kind, options);
         ADD_FAILURE() << c.option << " accepted by " << to_string(kind);

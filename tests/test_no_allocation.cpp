@@ -250,7 +250,8 @@ INSTANTIATE_TEST_SUITE_P(IntegratorsAndModes, StepLoopNoAllocation,
                          ::testing::Combine(::testing::Values(IntegratorKind::kDopri5,
                                                               IntegratorKind::kRk4,
                                                               IntegratorKind::kRodas4,
-                                                              IntegratorKind::kDop853),
+                                                              IntegratorKind::kDop853,
+                                                              IntegratorKind::kRadau5),
                                             ::testing::Values(0, 2, 8)),
                          [](const auto& info) {
                            return std::string(to_string(std::get<0>(info.param))) + "_N" +

@@ -16,9 +16,9 @@
 
 namespace cranelab {
 
-enum class IntegratorKind { kRk4, kDopri5, kCvodeBdf, kArkodeDirk, kRodas4, kDop853 };
+enum class IntegratorKind { kRk4, kDopri5, kCvodeBdf, kArkodeDirk, kRodas4, kDop853, kRadau5 };
 
-// "rk4", "dopri5", "cvode", "arkode_dirk", "rodas4", "dop853"; throws std::invalid_argument naming
+// "rk4", "dopri5", "cvode", "arkode_dirk", "rodas4", "dop853", "radau5"; throws std::invalid_argument naming
 // the allowed values otherwise.
 IntegratorKind parse_integrator_kind(std::string_view name);
 std::string_view to_string(IntegratorKind kind);

@@ -11,6 +11,7 @@
 #include "dop853.h"
 #include "dopri5.h"
 #include "integrator_checks.h"
+#include "radau5.h"
 #include "rk4.h"
 #include "rodas4.h"
 
@@ -34,6 +35,7 @@ constexpr KindName kKindNames[] = {
     {IntegratorKind::kArkodeDirk, "arkode_dirk"},
     {IntegratorKind::kRodas4, "rodas4"},
     {IntegratorKind::kDop853, "dop853"},
+    {IntegratorKind::kRadau5, "radau5"},
 };
 
 std::string allowed_names() {
@@ -123,6 +125,8 @@ std::unique_ptr<Integrator> make_integrator(IntegratorKind kind, const Integrato
       return std::make_unique<Rodas4Integrator>(options);
     case IntegratorKind::kDop853:
       return std::make_unique<Dop853Integrator>(options);
+    case IntegratorKind::kRadau5:
+      return std::make_unique<Radau5Integrator>(options);
   }
   throw std::invalid_argument("make_integrator: unknown IntegratorKind " +
                               std::to_string(static_cast<int>(kind)));

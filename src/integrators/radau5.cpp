@@ -1,0 +1,381 @@
+#include "radau5.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <complex>
+#include <limits>
+
+#include "radau5_tableau.h"
+
+namespace cranelab {
+namespace {
+
+namespace tab = radau5_tableau;
+
+constexpr double kEpsilon = std::numeric_limits<double>::epsilon();
+constexpr int kMaxNewton = 7;  // radau5.f's NIT
+constexpr double kSafety = 0.9;
+constexpr double kQuotientMin = 1.0 / 8.0;  // h_new <= 8 h
+constexpr double kQuotientMax = 5.0;        // h_new >= 0.2 h
+constexpr double kMinErrorAccepted = 1e-2;
+// THET: J is kept for the next step when Newton contracted this well. radau5.f's default is 0.001
+// "for small systems"; here a Jacobian costs n_feedback evaluations (10 on the N = 2 crane) against
+// 3 per Newton iteration, and 0.01 measured fastest on held_n2, mu_tip_3_4 and the flexible
+// sliding-mode runs (docs/performance.md, section 0 of the eleventh session).
+constexpr double kJacobianReuse = 0.01;
+constexpr double kFreezeLow = 1.0;   // QUOT1, QUOT2: keep h (and E1, E2) when h_new / h is
+constexpr double kFreezeHigh = 1.2;  // in [QUOT1, QUOT2]
+constexpr double kDivergence = 0.99;
+constexpr double kNewtonFailureShrink = 0.5;
+constexpr double kFirstRejectionShrink = 0.1;
+// The error estimate is of order 3 (local error h^4): the first step's guess is made for that.
+constexpr int kEstimateOrder = 4;
+
+}  // namespace
+
+Radau5Integrator::Radau5Integrator(const IntegratorOptions& options) : options_(options) {
+  rtol_ = 0.1 * std::pow(options_.rtol, 2.0 / 3.0);
+  atol_ = rtol_ * (options_.atol / options_.rtol);
+  newton_tolerance_ = std::max(10.0 * kEpsilon / rtol_, std::min(0.03, std::sqrt(rtol_)));
+}
+
+void Radau5Integrator::initialize(OdeSystem& system, double t0, const Eigen::VectorXd& x0) {
+  integrator_checks::require_dimension(name(), system, x0);
+  system_ = &system;
+  const int n = static_cast<int>(x0.size());
+  jacobian_.initialize(system, n);
+  const int nf = jacobian_.feedback_count();
+  for (Eigen::VectorXd* v : {&x_, &f0_, &stage_, &scratch_, &estimate_, &inverse_scale_}) {
+    v->setZero(n);
+  }
+  for (int k = 0; k < 3; ++k) {
+    z_[k].setZero(n);
+    w_[k].setZero(n);
+    f_[k].setZero(n);
+    cont_[k].setZero(n);
+  }
+  e1_.setZero(nf, nf);
+  e2_.setZero(nf, nf);
+  lu1_ = DenseLu(nf);
+  lu2_ = ComplexDenseLu(nf);
+  block_real_.setZero(nf);
+  block_complex_.setZero(nf);
+  mask_ = integrator_checks::error_mask(system, n, options_);
+  stats_ = {};
+  steps_since_initialize_ = 0;
+  h_ = 0.0;
+  restart(t0, x0);
+}
+
+void Radau5Integrator::reinitialize(double t, const Eigen::VectorXd& x) {
+  integrator_checks::require_initialized(name(), system_ != nullptr);
+  integrator_checks::require_dimension(name(), *system_, x);
+  restart(t, x);  // keeps h_ as the hint, as dopri5
+}
+
+void Radau5Integrator::restart(double t, const Eigen::VectorXd& x) {
+  t_ = t;
+  t_previous_ = t;
+  x_ = x;
+  system_->derivatives(t_, x_, f0_);
+  ++stats_.rhs_evaluations;
+  start_finite_ = x_.allFinite() && f0_.allFinite();
+  has_step_ = false;
+  jacobian_current_ = false;
+  jacobian_fresh_ = false;
+  h_factored_ = 0.0;
+  h_accepted_ = 0.0;
+  faccon_ = 1.0;
+  theta_ = 0.0;
+  rejected_ = false;
+}
+
+void Radau5Integrator::build_jacobian() {
+  stats_.rhs_evaluations += jacobian_.build(*system_, t_, x_, f0_, scratch_);
+  ++stats_.jacobian_evaluations;
+  jacobian_current_ = true;
+  jacobian_fresh_ = true;
+  h_factored_ = 0.0;
+}
+
+bool Radau5Integrator::factor(double h) {
+  fac1_ = tab::kGamma / h;
+  alpha_h_ = tab::kAlpha / h;
+  beta_h_ = tab::kBeta / h;
+  const Eigen::MatrixXd& minus_j = jacobian_.minus_jff();
+  e1_ = minus_j;
+  e1_.diagonal().array() += fac1_;
+  e2_ = minus_j.cast<std::complex<double>>();
+  e2_.diagonal().array() += std::complex<double>(alpha_h_, beta_h_);
+  const bool regular = lu1_.factor(e1_) < 0 && lu2_.factor(e2_) < 0;
+  h_factored_ = regular ? h : 0.0;
+  return regular;
+}
+
+void Radau5Integrator::solve_real(Eigen::VectorXd& r, bool couple_quadratures) {
+  const std::vector<int>& feedback = jacobian_.feedback();
+  const int nf = jacobian_.feedback_count();
+  for (int a = 0; a < nf; ++a) block_real_(a) = r(feedback[a]);
+  lu1_.solve_in_place(block_real_);
+  for (int a = 0; a < nf; ++a) r(feedback[a]) = block_real_(a);
+  // Quadrature rows: fac1 k_q - J_qF k_F = r_q (without J_qF: k_q = r_q / fac1).
+  for (int q = 0; q < jacobian_.quadrature_count(); ++q) {
+    const int i = jacobian_.quadrature()[q];
+    const double coupling = couple_quadratures ? jacobian_.jqf().row(q).dot(block_real_) : 0.0;
+    r(i) = (r(i) + coupling) / fac1_;
+  }
+}
+
+void Radau5Integrator::solve_complex(Eigen::VectorXd& re, Eigen::VectorXd& im,
+                                     bool couple_quadratures) {
+  const std::vector<int>& feedback = jacobian_.feedback();
+  const int nf = jacobian_.feedback_count();
+  for (int a = 0; a < nf; ++a) block_complex_(a) = {re(feedback[a]), im(feedback[a])};
+  lu2_.solve_in_place(block_complex_);
+  for (int a = 0; a < nf; ++a) {
+    re(feedback[a]) = block_complex_(a).real();
+    im(feedback[a]) = block_complex_(a).imag();
+  }
+  // Quadrature rows: (alpha + i beta) / h k_q - J_qF k_F = r_q (without J_qF: k_q = r_q / ((alpha
+  // + i beta) / h)), divided out in real arithmetic.
+  const double norm = alpha_h_ * alpha_h_ + beta_h_ * beta_h_;
+  for (int q = 0; q < jacobian_.quadrature_count(); ++q) {
+    const int i = jacobian_.quadrature()[q];
+    double a = re(i), b = im(i);
+    if (couple_quadratures) {
+      const auto row = jacobian_.jqf().row(q);
+      for (int c = 0; c < nf; ++c) {
+        a += row(c) * block_complex_(c).real();
+        b += row(c) * block_complex_(c).imag();
+      }
+    }
+    re(i) = (a * alpha_h_ + b * beta_h_) / norm;
+    im(i) = (b * alpha_h_ - a * beta_h_) / norm;
+  }
+}
+
+double Radau5Integrator::scaled_rms(const Eigen::VectorXd& v) const {
+  return std::sqrt((v.array() * inverse_scale_.array()).square().sum() / mask_.count);
+}
+
+Radau5Integrator::Newton Radau5Integrator::newton(double h, double& h_retry) {
+  const Eigen::Index n = x_.size();
+  if (has_step_) {
+    // Starting values: the last step's collocation polynomial, extrapolated (radau5.f).
+    const double c3q = h / h_last_;
+    const double cq[3] = {tab::kC1 * c3q, tab::kC2 * c3q, c3q};
+    const double c1m1 = tab::kC1 - 1.0, c2m1 = tab::kC2 - 1.0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double ak1 = cont_[0](i), ak2 = cont_[1](i), ak3 = cont_[2](i);
+      double z[3];
+      for (int k = 0; k < 3; ++k) {
+        z[k] = cq[k] * (ak1 + (cq[k] - c2m1) * (ak2 + (cq[k] - c1m1) * ak3));
+        z_[k](i) = z[k];
+      }
+      for (int k = 0; k < 3; ++k)
+        w_[k](i) = tab::kTi[k][0] * z[0] + tab::kTi[k][1] * z[1] + tab::kTi[k][2] * z[2];
+    }
+  } else {
+    for (int k = 0; k < 3; ++k) {
+      z_[k].setZero();
+      w_[k].setZero();
+    }
+  }
+
+  faccon_ = std::pow(std::max(faccon_, kEpsilon), 0.8);
+  theta_ = kJacobianReuse;
+  double dyno_old = 0.0, thq_old = 0.0;
+  const double times[3] = {t_ + tab::kC1 * h, t_ + tab::kC2 * h, t_ + h};
+  for (newton_iterations_ = 0;;) {
+    if (newton_iterations_ >= kMaxNewton) return Newton::kFailed;
+    for (int k = 0; k < 3; ++k) {
+      stage_ = x_ + z_[k];
+      system_->derivatives(times[k], stage_, f_[k]);
+    }
+    stats_.rhs_evaluations += 3;
+    // T^-1 F - (Lambda / h) W, in place of F.
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double a1 = f_[0](i), a2 = f_[1](i), a3 = f_[2](i);
+      const double b1 = tab::kTi[0][0] * a1 + tab::kTi[0][1] * a2 + tab::kTi[0][2] * a3;
+      const double b2 = tab::kTi[1][0] * a1 + tab::kTi[1][1] * a2 + tab::kTi[1][2] * a3;
+      const double b3 = tab::kTi[2][0] * a1 + tab::kTi[2][1] * a2 + tab::kTi[2][2] * a3;
+      f_[0](i) = b1 - fac1_ * w_[0](i);
+      f_[1](i) = b2 - alpha_h_ * w_[1](i) + beta_h_ * w_[2](i);
+      f_[2](i) = b3 - beta_h_ * w_[1](i) - alpha_h_ * w_[2](i);
+    }
+    solve_real(f_[0], options_.quadrature_error_control);
+    solve_complex(f_[1], f_[2], options_.quadrature_error_control);
+    ++newton_iterations_;
+    double sum = 0.0;
+    for (int k = 0; k < 3; ++k) sum += (f_[k].array() * inverse_scale_.array()).square().sum();
+    const double dyno = std::sqrt(sum / (3.0 * mask_.count));
+    if (!std::isfinite(dyno)) return Newton::kNonFinite;
+    if (newton_iterations_ > 1 && newton_iterations_ < kMaxNewton) {
+      const double thq = dyno / dyno_old;
+      theta_ = newton_iterations_ == 2 ? thq : std::sqrt(thq * thq_old);
+      thq_old = thq;
+      if (!(theta_ < kDivergence)) return Newton::kFailed;
+      faccon_ = theta_ / (1.0 - theta_);
+      const int left = kMaxNewton - 1 - newton_iterations_;
+      const double predicted = faccon_ * dyno * std::pow(theta_, left) / newton_tolerance_;
+      if (predicted >= 1.0) {
+        const double q = std::clamp(predicted, 1e-4, 20.0);
+        h_retry = 0.8 * std::pow(q, -1.0 / (4.0 + left)) * h;
+        return Newton::kSlow;
+      }
+    }
+    dyno_old = std::max(dyno, kEpsilon);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double w1 = w_[0](i) + f_[0](i);
+      const double w2 = w_[1](i) + f_[1](i);
+      const double w3 = w_[2](i) + f_[2](i);
+      w_[0](i) = w1;
+      w_[1](i) = w2;
+      w_[2](i) = w3;
+      z_[0](i) = tab::kT[0][0] * w1 + tab::kT[0][1] * w2 + tab::kT[0][2] * w3;
+      z_[1](i) = tab::kT[1][0] * w1 + tab::kT[1][1] * w2 + tab::kT[1][2] * w3;
+      z_[2](i) = tab::kT[2][0] * w1 + w2;
+    }
+    if (faccon_ * dyno <= newton_tolerance_) return Newton::kConverged;
+  }
+}
+
+double Radau5Integrator::error_estimate(double h) {
+  const double d1 = tab::kD1 / h, d2 = tab::kD2 / h, d3 = tab::kD3 / h;
+  // scratch_ = (d1 Z1 + d2 Z2 + d3 Z3) / h, estimate_ = E1^-1 (f0 + scratch_).
+  scratch_ = d1 * z_[0] + d2 * z_[1] + d3 * z_[2];
+  estimate_ = f0_ + scratch_;
+  solve_real(estimate_, true);
+  double error = scaled_rms(estimate_);
+  if (error >= 1.0 && (!has_step_ || rejected_)) {
+    // radau5.f: on a first or rejected step, filter once more, through f at x0 + estimate.
+    stage_ = x_ + estimate_;
+    system_->derivatives(t_, stage_, f_[0]);
+    ++stats_.rhs_evaluations;
+    estimate_ = f_[0] + scratch_;
+    solve_real(estimate_, true);
+    error = scaled_rms(estimate_);
+  }
+  return std::isfinite(error) ? std::max(error, 1e-10) : std::numeric_limits<double>::quiet_NaN();
+}
+
+StepStatus Radau5Integrator::step(double t_stop) {
+  if (const auto done = integrator_checks::before_step(name(), system_ != nullptr, t_stop, t_,
+                                                       steps_since_initialize_, options_.max_steps,
+                                                       start_finite_)) {
+    return *done;
+  }
+
+  if (h_ == 0.0) {
+    h_ = options_.initial_step > 0.0
+             ? options_.initial_step
+             : integrator_checks::initial_step(*system_, t_, x_, f0_, t_stop, options_, mask_,
+                                               kEstimateOrder, stage_, scratch_,
+                                               stats_.rhs_evaluations);
+  }
+  const double h_floor = options_.min_step * (std::abs(t_) + 1.0);
+  h_ = std::max(h_, h_floor);
+  if (!jacobian_current_) build_jacobian();
+  inverse_scale_ = mask_.weight / (atol_ + rtol_ * x_.array().abs());
+
+  // A rejection: the next attempt's step, and a fresh Jacobian unless this one is (radau5.f).
+  const auto retry = [&](double h_retry) {
+    const bool collapsed = integrator_checks::reject(h_retry, h_floor, stats_, rejected_, h_);
+    if (!collapsed && !jacobian_fresh_) build_jacobian();
+    return collapsed;
+  };
+  for (;;) {
+    if (options_.max_step > 0.0) h_ = std::min(h_, options_.max_step);
+    const auto [t_new, landing] = integrator_checks::step_target(t_, h_, t_stop, options_.max_step);
+    const double h = t_new - t_;
+
+    if (h != h_factored_ && !factor(h)) {
+      if (retry(integrator_checks::kNonFiniteShrink * h)) return StepStatus::kNonFinite;
+      continue;
+    }
+    double h_retry = 0.0;
+    const Newton outcome = newton(h, h_retry);
+    if (outcome == Newton::kNonFinite) {
+      if (retry(integrator_checks::kNonFiniteShrink * h)) return StepStatus::kNonFinite;
+      continue;
+    }
+    if (outcome != Newton::kConverged) {
+      if (outcome == Newton::kFailed) h_retry = kNewtonFailureShrink * h;
+      if (retry(h_retry)) return StepStatus::kStepSizeCollapse;
+      continue;
+    }
+    const double error = error_estimate(h);
+    if (!std::isfinite(error)) {
+      if (retry(integrator_checks::kNonFiniteShrink * h)) return StepStatus::kNonFinite;
+      continue;
+    }
+    const double fac =
+        std::min(kSafety, kSafety * (1 + 2 * kMaxNewton) / (newton_iterations_ + 2 * kMaxNewton));
+    double quotient = std::clamp(std::pow(error, 0.25) / fac, kQuotientMin, kQuotientMax);
+    if (error >= 1.0) {
+      const double h_next = steps_since_initialize_ == 0 ? kFirstRejectionShrink * h : h / quotient;
+      if (retry(h_next)) return StepStatus::kStepSizeCollapse;
+      continue;
+    }
+
+    // Accepted. Gustafsson's predictive controller (radau5.f, PRED).
+    if (h_accepted_ > 0.0) {
+      const double gustafsson =
+          std::clamp((h_accepted_ / h) * std::pow(error * error / error_accepted_, 0.25) / kSafety,
+                     kQuotientMin, kQuotientMax);
+      quotient = std::max(quotient, gustafsson);
+    }
+    h_accepted_ = h;
+    error_accepted_ = std::max(kMinErrorAccepted, error);
+    double h_next = h / quotient;
+
+    // The collocation polynomial (radau5.f's CONT), then the new point.
+    const double c1 = tab::kC1, c2 = tab::kC2;
+    for (Eigen::Index i = 0; i < x_.size(); ++i) {
+      const double z1 = z_[0](i), z2 = z_[1](i), z3 = z_[2](i);
+      cont_[0](i) = (z2 - z3) / (c2 - 1.0);
+      const double ak = (z1 - z2) / (c1 - c2);
+      const double acont3 = (ak - z1 / c1) / c2;
+      cont_[1](i) = (ak - cont_[0](i)) / (c1 - 1.0);
+      cont_[2](i) = cont_[1](i) - acont3;
+    }
+    x_ += z_[2];
+    t_previous_ = t_;
+    t_ = t_new;
+    h_last_ = h;
+    system_->derivatives(t_, x_, f0_);
+    ++stats_.rhs_evaluations;
+
+    if (rejected_) h_next = std::min(h_next, h);
+    rejected_ = false;
+    // Reuse (radau5.f): J while Newton contracted fast, and then the step size (so E1 and E2)
+    // while the controller would change it by a factor in [1, 1.2] only.
+    jacobian_fresh_ = false;
+    if (theta_ <= kJacobianReuse) {
+      const double ratio = h_next / h;
+      if (ratio >= kFreezeLow && ratio <= kFreezeHigh) h_next = h;
+    } else {
+      jacobian_current_ = false;
+    }
+    if (landing) h_next = std::max(h_next, h_);
+    h_ = h_next;
+    has_step_ = true;
+    ++stats_.steps;
+    ++steps_since_initialize_;
+    // The end slope may be non-finite although x_ is: the next step reports it.
+    start_finite_ = f0_.allFinite();
+    return StepStatus::kOk;
+  }
+}
+
+void Radau5Integrator::interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const {
+  assert(x.size() == x_.size());
+  if (integrator_checks::interpolate_without_step(t, t_previous_, t_, has_step_, x_, x)) return;
+  // radau5.f's CONTR5: s in [-1, 0] from the step's end.
+  const double s = (t - t_) / h_last_;
+  const double c1m1 = tab::kC1 - 1.0, c2m1 = tab::kC2 - 1.0;
+  x = x_ + s * (cont_[0] + (s - c2m1) * (cont_[1] + (s - c1m1) * cont_[2]));
+}
+
+}  // namespace cranelab

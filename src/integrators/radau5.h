@@ -1,0 +1,133 @@
+// RADAU5: the 3-stage Radau IIA collocation method of order 5, L-stable and stiffly accurate
+// (Hairer & Wanner II, §IV.8; radau5.f, 1996), for the stiff crane: it steps over the cable's
+// 2810 rad/s axial mode and the K_d = 1e5 closed loop, and with order 5 takes fewer steps than
+// rodas4 at tight tolerances.
+//
+// A step solves the collocation system for the stage increments Z_i = X_i - x0 (i = 1..3, at
+// t0 + c_i h) by a simplified Newton iteration with one Jacobian J = df/dx. Transformed by T^-1
+// (radau5_tableau.h), its 3n x 3n matrix splits into a real n x n system E1 = gamma / h I - J and a
+// complex one E2 = (alpha + i beta) / h I - J, each factored once per step size. Per iteration:
+// three evaluations of f and one solve of each. The iteration starts from the previous step's
+// collocation polynomial, extrapolated, and stops (radau5.f) when theta / (1 - theta) |dW| <= kappa
+// with the observed contraction theta and kappa = max(10 eps / rtol', min(0.03, rtol'^(1/2))); a
+// predicted failure shrinks the step, theta >= 0.99 or 7 iterations halve it.
+//
+// The error estimate is radau5.f's: (gamma / h I - J)^-1 (f(x0) + (d1 Z1 + d2 Z2 + d3 Z3) / h), of
+// order 3, filtered once more through E1 when it fails on a first or rejected step (so that it
+// stays bounded on very stiff components). Its RMS norm uses the scale sc_i = atol' + rtol' |x0_i|
+// with radau5.f's transformed tolerances rtol' = 0.1 rtol^(2/3), atol' = rtol' atol / rtol, so that
+// the global error comes out near the rtol a user asks for. As in rodas4 the declared quadratures
+// (OdeSystem::is_quadrature) are left out of the norms unless
+// IntegratorOptions::quadrature_error_control, are not perturbed for J, and their rows are solved
+// by substitution. Left out of the norms, they are also out of Newton's convergence test, and their
+// rows then drop J_qF: since no rate depends on them, their increments are the collocation sums of
+// the current stage rates, the exact fixed point, rather than a linearisation through a J that may
+// be several steps old which no test would check. Step control (radau5.f): h_new = h / q, q =
+// err^(1/4) / min(0.9, 0.9 (1 + 2 n_it) / (newt + 2 n_it)) clamped to [1/8, 5], Gustafsson's
+// predictive controller from the second accepted step, no growth right after a rejection, and a
+// first step that fails cut tenfold.
+//
+// Jacobian and factorisations are reused (radau5.f): J is kept for the next step when the last
+// Newton iteration contracted with theta <= 0.01 (radau5.f: 0.001), and then the step size too (and
+// so E1 and E2) when the new one would be within [1, 1.2] times the old. After a rejection J is
+// recomputed at the step's start unless it was just computed there. J is the difference-quotient
+// Jacobian of difference_jacobian.h, with the columns the system gives exactly.
+//
+// Dense output is the collocation polynomial of the last step through x0 and the three stage
+// values, as radau5.f's CONTR5: a continuous extension of the stage order 3 (local error O(h^4)).
+//
+// Failures: a non-finite stage or result retries with a quarter of the step, a singular E1 or E2
+// likewise; below min_step * (|t| + 1) step() returns kNonFinite, or kStepSizeCollapse if the last
+// rejection was the error test or the Newton iteration. On a non-kOk status time() and state() stay
+// at the last accepted step.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "cranelab/integrator.h"
+#include "dense_lu.h"
+#include "difference_jacobian.h"
+#include "integrator_checks.h"
+
+namespace cranelab {
+
+class Radau5Integrator final : public Integrator {
+ public:
+  explicit Radau5Integrator(const IntegratorOptions& options);
+
+  std::string_view name() const override { return "radau5"; }
+  int order() const override { return 5; }
+  bool controls_error() const override { return true; }
+
+  void initialize(OdeSystem& system, double t0, const Eigen::VectorXd& x0) override;
+  void reinitialize(double t, const Eigen::VectorXd& x) override;
+  StepStatus step(double t_stop) override;
+
+  double time() const override { return t_; }
+  double previous_time() const override { return t_previous_; }
+  const Eigen::VectorXd& state() const override { return x_; }
+  void interpolate(double t, Eigen::Ref<Eigen::VectorXd> x) const override;
+  const Eigen::VectorXd* derivative_at_end() const override { return &f0_; }
+
+  IntegratorStats stats() const override { return stats_; }
+
+ private:
+  enum class Newton { kConverged, kSlow, kFailed, kNonFinite };
+
+  void restart(double t, const Eigen::VectorXd& x);
+  void build_jacobian();  // J at (t_, x_), f0_ being f(t_, x_)
+  bool factor(double h);  // E1 and E2 for h; false if one is singular
+  // The simplified Newton iteration for a step of size h. kSlow sets h_retry, the step it predicts
+  // would converge.
+  Newton newton(double h, double& h_retry);
+  // The scaled error norm of the converged step, NaN if not finite.
+  double error_estimate(double h);
+  // r <- E1^-1 r, and (re + i im) <- E2^-1 (re + i im): the feedback block by LU, the quadrature
+  // rows by substitution, with their coupling J_qF or without it (see above).
+  void solve_real(Eigen::VectorXd& r, bool couple_quadratures);
+  void solve_complex(Eigen::VectorXd& re, Eigen::VectorXd& im, bool couple_quadratures);
+  double scaled_rms(const Eigen::VectorXd& v) const;
+
+  IntegratorOptions options_;
+  double rtol_ = 0.0;  // radau5.f's transformed tolerances
+  double atol_ = 0.0;
+  double newton_tolerance_ = 0.0;
+  OdeSystem* system_ = nullptr;
+
+  double t_ = 0.0;
+  double t_previous_ = 0.0;
+  double h_ = 0.0;           // proposal for the next step; 0 = not chosen yet
+  double h_last_ = 0.0;      // the last accepted step (dense output, Newton's starting values)
+  double h_accepted_ = 0.0;  // Gustafsson's controller (0 = no accepted step yet)
+  double error_accepted_ = 0.0;
+  double h_factored_ = 0.0;  // the h of E1, E2 (0 = not factored for the current J)
+  double fac1_ = 0.0, alpha_h_ = 0.0, beta_h_ = 0.0;  // gamma / h, alpha / h, beta / h
+  double faccon_ = 1.0;  // the last contraction factor theta / (1 - theta)
+  double theta_ = 0.0;   // the last observed contraction
+  int newton_iterations_ = 0;
+  bool rejected_ = false;
+  bool has_step_ = false;  // a step since the last (re)start: dense output, extrapolation
+  bool start_finite_ = false;
+  bool jacobian_current_ = false;  // J is to be used for the next step
+  bool jacobian_fresh_ = false;    // J was computed at (t_, x_)
+  long steps_since_initialize_ = 0;
+
+  DifferenceJacobian jacobian_;
+  Eigen::MatrixXd e1_;
+  Eigen::MatrixXcd e2_;
+  DenseLu lu1_;
+  ComplexDenseLu lu2_;
+  Eigen::VectorXd block_real_;
+  Eigen::VectorXcd block_complex_;
+
+  Eigen::VectorXd x_, f0_, stage_, scratch_, estimate_, inverse_scale_;
+  Eigen::VectorXd z_[3];     // stage increments X_i - x0
+  Eigen::VectorXd w_[3];     // T^-1 Z
+  Eigen::VectorXd f_[3];     // stage rates, then the Newton corrections
+  Eigen::VectorXd cont_[3];  // the collocation polynomial of the last step (radau5.f's CONT)
+
+  integrator_checks::ErrorMask mask_;
+  IntegratorStats stats_;
+};
+
+}  // namespace cranelab

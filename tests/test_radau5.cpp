@@ -1,0 +1,349 @@
+// The "radau5" integrator (src/integrators/radau5.cpp): its coefficients against the Radau IIA
+// method they come from, its measured order, the stiff behaviour it exists for, the reuse of its
+// Jacobian, and the quadratures it solves by substitution. The behaviour it shares with the other
+// integrators (closed forms, landing on stop times, failure statuses, no allocation, quadratures
+// out of the error test) is in test_integrators.cpp.
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <vector>
+
+#include "cranelab/integrator.h"
+#include "cranelab/ode_system.h"
+#include "integrator_test_systems.h"
+#include "radau5_tableau.h"
+
+namespace cranelab {
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::MatrixXd;
+using Eigen::Vector3d;
+using Eigen::VectorXd;
+using test_systems::integrate;
+using test_systems::log_log_slope;
+using test_systems::RunResult;
+namespace tab = radau5_tableau;
+
+constexpr double kRoundOff = 1e-14;
+
+// A of the 3-stage collocation method on the Radau points (c1, c2, 1): sum_j a_ij c_j^(k-1) =
+// c_i^k / k for k = 1..3 (the simplifying condition C(3)), solved as a Vandermonde system.
+Matrix3d collocation_matrix() {
+  const Vector3d c(tab::kC1, tab::kC2, 1.0);
+  Matrix3d v, rhs;
+  for (int k = 0; k < 3; ++k) {
+    for (int j = 0; j < 3; ++j) v(k, j) = std::pow(c(j), k);
+    for (int i = 0; i < 3; ++i) rhs(k, i) = std::pow(c(i), k + 1) / (k + 1);
+  }
+  return v.lu().solve(rhs).transpose();  // row i: a_i1, a_i2, a_i3
+}
+
+Matrix3d table(const double (&m)[3][3]) {
+  Matrix3d out;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out(i, j) = m[i][j];
+  return out;
+}
+
+TEST(Radau5Tableau, NodesAreTheRadauPoints) {
+  // The zeros of the Radau polynomial d^2/dx^2 (x^3 (x - 1)^2) other than 1: 10 x^2 - 8 x + 1.
+  for (double c : {tab::kC1, tab::kC2}) EXPECT_NEAR(10.0 * c * c - 8.0 * c + 1.0, 0.0, kRoundOff);
+  // Radau IIA is B(5): its weights (the last row of A) integrate t^4 exactly.
+  const Matrix3d a = collocation_matrix();
+  const Vector3d c(tab::kC1, tab::kC2, 1.0);
+  for (int k = 1; k <= 5; ++k) {
+    double sum = 0.0;
+    for (int j = 0; j < 3; ++j) sum += a(2, j) * std::pow(c(j), k - 1);
+    EXPECT_NEAR(sum, 1.0 / k, kRoundOff) << "B(" << k << ")";
+  }
+}
+
+TEST(Radau5Tableau, TransformBlockDiagonalisesTheInverseOfA) {
+  const Matrix3d a = collocation_matrix();
+  const Matrix3d t = table(tab::kT), ti = table(tab::kTi);
+  EXPECT_LT((t * ti - Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-15 * 100);
+  const Matrix3d block = ti * a.inverse() * t;
+  Matrix3d expected = Matrix3d::Zero();
+  expected(0, 0) = tab::kGamma;
+  expected(1, 1) = expected(2, 2) = tab::kAlpha;
+  expected(1, 2) = -tab::kBeta;
+  expected(2, 1) = tab::kBeta;
+  std::printf(
+      "[ radau5   ] T^-1 A^-1 T off the block form by %.1e; gamma %.15f, %.15f +- %.15f i\n",
+      (block - expected).cwiseAbs().maxCoeff(), tab::kGamma, tab::kAlpha, tab::kBeta);
+  EXPECT_LT((block - expected).cwiseAbs().maxCoeff(), 1e-13);
+  // gamma and alpha +- i beta are A^-1's eigenvalues, computed independently.
+  const Eigen::Vector3cd eig = a.inverse().eigenvalues();
+  int real = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::complex<double> e = eig(k);
+    if (std::abs(e.imag()) < 1e-12) {
+      ++real;
+      EXPECT_NEAR(e.real(), tab::kGamma, 1e-12);
+    } else {
+      EXPECT_NEAR(e.real(), tab::kAlpha, 1e-12);
+      EXPECT_NEAR(std::abs(e.imag()), tab::kBeta, 1e-12);
+    }
+  }
+  EXPECT_EQ(real, 1);
+}
+
+// The estimate f(x0) + (d1 Z1 + d2 Z2 + d3 Z3) / h vanishes when x is a polynomial of degree <= 3
+// (Z_i = x(c_i h) - x(0)): the embedded method is of order 3. Not for degree 4.
+TEST(Radau5Tableau, ErrorEstimateIsOfOrderThree) {
+  const double d[3] = {tab::kD1, tab::kD2, tab::kD3};
+  const double c[3] = {tab::kC1, tab::kC2, 1.0};
+  for (int k = 1; k <= 4; ++k) {  // x = t^k, h = 1: x'(0) = (k == 1)
+    double e = k == 1 ? 1.0 : 0.0;
+    for (int i = 0; i < 3; ++i) e += d[i] * std::pow(c[i], k);
+    if (k <= 3) {
+      EXPECT_NEAR(e, 0.0, 1e-13) << "t^" << k;
+    } else {
+      EXPECT_GT(std::abs(e), 1e-3) << "t^4";
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Measured behaviour
+// ---------------------------------------------------------------------------------------------
+
+// x' = A x + g(t), non-autonomous, with A a damped rotation and its Jacobian given exactly (the
+// system's exact columns), so that one simplified Newton iteration solves the collocation system
+// to round-off and steps of any size can be compared: x = (cos 2t, sin t) e^(-t / 2) is the exact
+// solution for the g below.
+class ForcedLinear final : public OdeSystem {
+ public:
+  int dimension() const override { return 2; }
+  void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
+                   Eigen::Ref<VectorXd> xdot) override {
+    const Eigen::Vector2d e = exact(t), de = exact_rate(t);
+    xdot = a() * x + (de - a() * e);
+  }
+  ColumnRange exact_jacobian_columns() const override { return {0, 2}; }
+  bool jacobian_columns(double, const Eigen::Ref<const VectorXd>&,
+                        const Eigen::Ref<const VectorXd>&, Eigen::Ref<MatrixXd> columns) override {
+    columns = a();
+    return true;
+  }
+  static Eigen::Matrix2d a() { return (Eigen::Matrix2d() << -0.3, 2.0, -1.5, -0.4).finished(); }
+  static Eigen::Vector2d exact(double t) {
+    return std::exp(-0.5 * t) * Eigen::Vector2d(std::cos(2.0 * t), std::sin(t));
+  }
+  static Eigen::Vector2d exact_rate(double t) {
+    const double s = std::exp(-0.5 * t);
+    return s * Eigen::Vector2d(-2.0 * std::sin(2.0 * t) - 0.5 * std::cos(2.0 * t),
+                               std::cos(t) - 0.5 * std::sin(t));
+  }
+};
+
+// Every step accepted at exactly h: max_step = initial_step = h and a tolerance no error reaches.
+IntegratorOptions fixed_steps(double h) {
+  IntegratorOptions o;
+  o.rtol = 0.5;
+  o.atol = 1e6;
+  o.initial_step = h;
+  o.max_step = h;
+  return o;
+}
+
+TEST(Radau5, FifthOrderAtFixedStepsAndThirdOrderDenseOutput) {
+  constexpr double kEnd = 4.0;
+  std::vector<double> hs, errors, dense_errors;
+  for (double h : {0.4, 0.2, 0.1, 0.05}) {
+    ForcedLinear system;
+    auto integrator = make_integrator(IntegratorKind::kRadau5, fixed_steps(h));
+    integrator->initialize(system, 0.0, ForcedLinear::exact(0.0));
+    double dense = 0.0;
+    VectorXd x(2);
+    while (integrator->time() < kEnd) {
+      ASSERT_EQ(integrator->step(kEnd), StepStatus::kOk);
+      for (double s : {0.25, 0.5, 0.75}) {
+        const double t =
+            integrator->previous_time() + s * (integrator->time() - integrator->previous_time());
+        integrator->interpolate(t, x);
+        dense = std::max(dense, (x - ForcedLinear::exact(t)).cwiseAbs().maxCoeff());
+      }
+    }
+    const IntegratorStats st = integrator->stats();
+    EXPECT_EQ(st.rejected_steps, 0);
+    EXPECT_NEAR(static_cast<double>(st.steps), kEnd / h, 1.0);
+    hs.push_back(h);
+    errors.push_back((integrator->state() - ForcedLinear::exact(kEnd)).cwiseAbs().maxCoeff());
+    dense_errors.push_back(dense);
+  }
+  const double slope = log_log_slope(hs, errors);
+  const double dense_slope = log_log_slope(hs, dense_errors);
+  std::printf(
+      "[ radau5   ] errors at t = 4: %.2e %.2e %.2e %.2e, slope %.2f; dense %.2e .. %.2e, "
+      "slope %.2f\n",
+      errors[0], errors[1], errors[2], errors[3], slope, dense_errors[0], dense_errors[3],
+      dense_slope);
+  // Order 5 at the step ends (2s - 1); a wrong node, T entry or eigenvalue shows as <= 3.
+  EXPECT_GT(slope, 4.6);
+  EXPECT_LT(slope, 5.6);
+  // The collocation polynomial inside the steps: stage order 3, O(h^4) locally.
+  EXPECT_GT(dense_slope, 3.6);
+}
+
+// Prothero & Robinson: x' = lambda (x - sin t) + cos t, x = sin t for x(0) = 0. Stiff for
+// lambda = -1e6: an explicit method needs h < 3.3e-6.
+class ProtheroRobinson final : public OdeSystem {
+ public:
+  explicit ProtheroRobinson(double lambda) : lambda_(lambda) {}
+  int dimension() const override { return 1; }
+  void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
+                   Eigen::Ref<VectorXd> xdot) override {
+    xdot[0] = lambda_ * (x[0] - std::sin(t)) + std::cos(t);
+  }
+
+ private:
+  double lambda_;
+};
+
+TEST(Radau5, StepsOverAStiffModeAndStaysOnTheSlowSolution) {
+  ProtheroRobinson system(-1e6);
+  IntegratorOptions o;
+  o.rtol = 1e-6;
+  o.atol = 1e-8;
+  auto integrator = make_integrator(IntegratorKind::kRadau5, o);
+  integrator->initialize(system, 0.0, VectorXd::Zero(1));
+  const RunResult r = integrate(*integrator, 10.0);
+  ASSERT_EQ(r.status, StepStatus::kOk);
+  std::printf(
+      "[ radau5   ] Prothero-Robinson lambda = -1e6: %ld steps (%ld rejected), %ld "
+      "Jacobians, error %.2e\n",
+      r.stats.steps, r.stats.rejected_steps, r.stats.jacobian_evaluations,
+      std::abs(r.x[0] - std::sin(10.0)));
+  // 3 million steps for stability alone by an explicit method.
+  EXPECT_LT(r.stats.steps, 500);
+  EXPECT_LT(std::abs(r.x[0] - std::sin(10.0)), 1e-5);
+  // A linear problem: the Newton iteration contracts at once and J is kept, not rebuilt per step.
+  EXPECT_LT(r.stats.jacobian_evaluations, r.stats.steps);
+}
+
+// Van der Pol with eps = 1e-6 (Hairer & Wanner II, §IV.10, the standard radau5 test): relaxation
+// oscillations with layers of width eps; the steps' Newton iterations fail and shrink the step in
+// them. The reference at t = 2 is SciPy's Radau at rtol = atol = 1e-12 (1.7061674375,
+// -0.8928100166; Hairer's published values agree to 3e-7).
+TEST(Radau5, SolvesTheStiffVanDerPolOscillator) {
+  class VanDerPol final : public OdeSystem {
+   public:
+    int dimension() const override { return 2; }
+    void derivatives(double, const Eigen::Ref<const VectorXd>& x,
+                     Eigen::Ref<VectorXd> xdot) override {
+      xdot[0] = x[1];
+      xdot[1] = ((1.0 - x[0] * x[0]) * x[1] - x[0]) / 1e-6;
+    }
+  } system;
+  IntegratorOptions o;
+  o.rtol = 1e-6;
+  o.atol = 1e-6;
+  auto integrator = make_integrator(IntegratorKind::kRadau5, o);
+  integrator->initialize(system, 0.0, Eigen::Vector2d(2.0, -0.66));
+  const RunResult r = integrate(*integrator, 2.0);
+  ASSERT_EQ(r.status, StepStatus::kOk);
+  std::printf(
+      "[ radau5   ] Van der Pol eps = 1e-6 to t = 2: %ld steps (%ld rejected), %ld "
+      "evaluations, %ld Jacobians; x = (%.10f, %.10f)\n",
+      r.stats.steps, r.stats.rejected_steps, r.stats.rhs_evaluations, r.stats.jacobian_evaluations,
+      r.x[0], r.x[1]);
+  EXPECT_NEAR(r.x[0], 1.7061674375, 1e-5);
+  EXPECT_NEAR(r.x[1], -0.8928100166, 1e-5);
+  EXPECT_LT(r.stats.steps, 1000);  // radau5.f: ~200 steps at this tolerance
+}
+
+// The cable's case: a lightly damped stiff mode (zeta = 0.02 at 2810 rad/s) driven
+// quasi-statically by a slow one. radau5 steps far past the stiff period, and with order 5 in
+// fewer steps than rodas4 at the same tolerance.
+TEST(Radau5, LightlyDampedStiffModeAtRestDoesNotPinTheStep) {
+  class Coupled final : public OdeSystem {
+   public:
+    int dimension() const override { return 4; }
+    void derivatives(double, const Eigen::Ref<const VectorXd>& x,
+                     Eigen::Ref<VectorXd> xdot) override {
+      constexpr double w = 2810.0, z = 0.02, ws = 1.0;
+      xdot[0] = x[1];
+      xdot[1] = -ws * ws * x[0];
+      xdot[2] = x[3];
+      xdot[3] = -w * w * (x[2] - x[0]) - 2.0 * z * w * x[3];
+    }
+  } system;
+  IntegratorOptions o;
+  o.rtol = 1e-8;
+  o.atol = 1e-10;
+  const Eigen::Vector4d x0(1.0, 0.0, 1.0, 0.0);
+  long steps[2] = {};
+  Eigen::Vector4d end[2];
+  for (int k = 0; k < 2; ++k) {
+    auto integrator =
+        make_integrator(k == 0 ? IntegratorKind::kRadau5 : IntegratorKind::kRodas4, o);
+    integrator->initialize(system, 0.0, x0);
+    const RunResult r = integrate(*integrator, 20.0);
+    ASSERT_EQ(r.status, StepStatus::kOk);
+    steps[k] = r.stats.steps;
+    end[k] = r.x;
+    EXPECT_NEAR(r.x[0], std::cos(20.0), 1e-6) << k;
+    // The fast mode lags the slow one by 2 zeta x1 / w = 1.3e-5 here.
+    EXPECT_NEAR(r.x[2], std::cos(20.0), 1e-4) << k;
+  }
+  EXPECT_LT((end[0] - end[1]).cwiseAbs().maxCoeff(), 1e-7);
+  std::printf("[ radau5   ] slow + 2810 rad/s mode, 20 s at rtol 1e-8: %ld steps (rodas4 %ld)\n",
+              steps[0], steps[1]);
+  // Explicit RK4 at its stability limit: 20,000 steps.
+  EXPECT_LT(steps[0], 2000);
+  EXPECT_LT(steps[0], steps[1]);
+}
+
+// x' = -2 t x^2 (x = 1 / (1 + t^2)) and y' = x (y = atan t), y declared a quadrature or not, both
+// under the error test: the quadrature's column is not differenced (one evaluation fewer per
+// Jacobian) and its row is solved by substitution, and the solutions agree.
+TEST(Radau5, QuadratureIsSolvedBySubstitutionToTheSameSolution) {
+  class Rational final : public OdeSystem {
+   public:
+    explicit Rational(bool declare) : declare_(declare) {}
+    int dimension() const override { return 2; }
+    void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
+                     Eigen::Ref<VectorXd> xdot) override {
+      xdot[0] = -2.0 * t * x[0] * x[0];
+      xdot[1] = x[0];
+    }
+    bool is_quadrature(int i) const override { return declare_ && i == 1; }
+
+   private:
+    bool declare_;
+  };
+  IntegratorOptions o;
+  o.rtol = 1e-9;
+  o.atol = 1e-11;
+  o.quadrature_error_control = true;
+  Rational plain(false), declared(true);
+  auto a = make_integrator(IntegratorKind::kRadau5, o);
+  auto b = make_integrator(IntegratorKind::kRadau5, o);
+  a->initialize(plain, 0.0, Eigen::Vector2d(1.0, 0.0));
+  b->initialize(declared, 0.0, Eigen::Vector2d(1.0, 0.0));
+  const RunResult ra = integrate(*a, 3.0), rb = integrate(*b, 3.0);
+  ASSERT_EQ(ra.status, StepStatus::kOk);
+  ASSERT_EQ(rb.status, StepStatus::kOk);
+  const Eigen::Vector2d exact(0.1, std::atan(3.0));
+  std::printf(
+      "[ radau5   ] quadrature declared / not: %ld / %ld steps, %ld / %ld evaluations, "
+      "errors %.1e / %.1e\n",
+      rb.stats.steps, ra.stats.steps, rb.stats.rhs_evaluations, ra.stats.rhs_evaluations,
+      (rb.x - exact).cwiseAbs().maxCoeff(), (ra.x - exact).cwiseAbs().maxCoeff());
+  EXPECT_LT((ra.x - exact).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_LT((rb.x - exact).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_LT((ra.x - rb.x).cwiseAbs().maxCoeff(), 1e-9);
+  // The declared run differences one column per Jacobian instead of two.
+  EXPECT_LT(rb.stats.rhs_evaluations - rb.stats.jacobian_evaluations,
+            ra.stats.rhs_evaluations - ra.stats.jacobian_evaluations + 10 * ra.stats.steps);
+}
+
+}  // namespace
+}  // namespace cranelab
