@@ -15,7 +15,8 @@ definitions in include/cranelab/ritz_basis.h, the mass matrix is rebuilt here fr
 of the cable (trolley, drum, span, payload), and the potential from the energies of thesis Sec. 2.4.
 
 Tolerances. The adaptive integrators (dopri5, cvode) keep each step's local error below about
-rtol |x| + atol. A quantity that the exact flow keeps fixed (an energy balance, a momentum) then
+rtol |x| + atol (radau5: below its transformed tolerance 0.1 rtol^(2/3), radau5.f's, which
+run.rtol then is). A quantity that the exact flow keeps fixed (an energy balance, a momentum) then
 drifts by a sum of per-step errors of mixed sign, which grows like sqrt(steps) (a random walk);
 INTEGRATION_SLACK(steps) = sqrt(steps) rtol is used as the relative tolerance of such invariants,
 relative to the size of the terms that cancel in them (named per check).
@@ -354,7 +355,9 @@ class Run:
         self.q = np.stack([self.col[c] for c in qn], axis=1)
         self.qd = np.stack([self.col[c] for c in qdn], axis=1)
         self.t = self.col["t"]
-        self.rtol = float(self.sim["rtol"])
+        # The tolerance each step's error test reads (module docstring).
+        rtol = float(self.sim["rtol"])
+        self.rtol = 0.1 * rtol ** (2.0 / 3.0) if self.sim["integrator"] == "radau5" else rtol
         self.steps = int(self.summary["steps"])
 
     def __getitem__(self, name):

@@ -17,7 +17,7 @@ import time
 import cranelab
 from conftest import SOURCE_DIR
 
-# Flexible cable, stiff closed loop, run with CVODE at rtol 1e-8 (not the scenario's faster rodas4)
+# Flexible cable, stiff closed loop, run with CVODE at rtol 1e-8 (not the scenario's faster radau5)
 # 7 s into the manoeuvre (Table 4.1 holds still for the first 7 s, which CVODE now crosses in a few
 # milliseconds): each call lasts 0.15-0.3 s, far above the call's overhead even on a loaded machine.
 FLEXIBLE = SOURCE_DIR / "scenarios" / "thesis" / "asmc_qa_flexible.toml"
