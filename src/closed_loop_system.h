@@ -157,6 +157,9 @@ class CraneOde final : public OdeSystem {
     return true;
   }
 
+  // xdot.head(d) = qdot, exactly (derivatives() below).
+  int second_order_count() const override { return model_.dof(); }
+
   int dimension() const override {
     return model_.state_size() + 2 +
            (source_.kind() == InputSource::Kind::kContinuous ? source_.controller_states() + 3 : 0);

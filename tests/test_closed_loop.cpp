@@ -298,6 +298,7 @@ class WithoutSlope final : public Controller {
 // the plant's M^-1 B, the rows of the integrals W_in, f^2 and tau^2) against central differences
 // of its right-hand side, which are exact for f affine or quadratic in z up to round-off; on the
 // rigid and the N = 2 crane, with the force limit clamping f or not, for the q_a law and (5.2).
+// And its declared kinematic rows (OdeSystem::second_order_count).
 TEST(ClosedLoop, ExactJacobianColumnsAreTheRightHandSidesSlopeInTheLawsState) {
   std::mt19937 rng(20261222);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
@@ -336,6 +337,9 @@ TEST(ClosedLoop, ExactJacobianColumnsAreTheRightHandSidesSlopeInTheLawsState) {
           const double t = 1.5 + uniform(rng);
           VectorXd f(n), fp(n), fm(n);
           ode.derivatives(t, x, f);
+          // The kinematic rows the system declares (radau5 eliminates them): qdot = v, exactly.
+          ASSERT_EQ(ode.second_order_count(), d);
+          EXPECT_TRUE((f.head(d).array() == x.segment(d, d).array()).all());
           Eigen::MatrixXd exact(n, nz);
           AllocationCount count;
           ASSERT_TRUE(ode.jacobian_columns(t, x, f, exact));

@@ -345,5 +345,58 @@ TEST(Radau5, QuadratureIsSolvedBySubstitutionToTheSameSolution) {
             ra.stats.rhs_evaluations - ra.stats.jacobian_evaluations + 10 * ra.stats.steps);
 }
 
+// A damped pendulum driven by a slow force with an adaptive-like state z (z' = -x1, read by no
+// rate), with and without its kinematic row declared (OdeSystem::second_order_count). The
+// eliminated system solves the same Newton equations (the undeclared run's differenced row is
+// [0 1 0] to 1e-8 only), so the run converges the same way: steps within 2 %, and the same error
+// against a tight dop853 run.
+TEST(Radau5, EliminatingTheKinematicRowsKeepsStepsAndAccuracy) {
+  class Pendulum final : public OdeSystem {
+   public:
+    explicit Pendulum(bool declare) : declare_(declare) {}
+    int dimension() const override { return 4; }  // [q, v, z, quadrature]
+    int second_order_count() const override { return declare_ ? 1 : 0; }
+    bool is_quadrature(int i) const override { return i == 3; }
+    void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
+                     Eigen::Ref<VectorXd> xdot) override {
+      xdot[0] = x[1];
+      xdot[1] = -400.0 * std::sin(x[0]) - 0.5 * x[1] + std::cos(t) + 0.1 * x[2];
+      xdot[2] = -x[1];
+      xdot[3] = x[1] * x[1];
+    }
+
+   private:
+    bool declare_;
+  };
+  const Eigen::Vector4d x0(1.0, 0.0, 0.0, 0.0);
+  IntegratorOptions tight;
+  tight.rtol = 1e-13;
+  tight.atol = 1e-15;
+  Pendulum reference_system(false);
+  auto reference = make_integrator(IntegratorKind::kDop853, tight);
+  reference->initialize(reference_system, 0.0, x0);
+  const RunResult exact = integrate(*reference, 5.0);
+  ASSERT_EQ(exact.status, StepStatus::kOk);
+  IntegratorOptions o;
+  o.rtol = 1e-9;
+  o.atol = 1e-11;
+  RunResult runs[2];
+  double errors[2];
+  for (int k = 0; k < 2; ++k) {
+    Pendulum system(k == 1);
+    auto integrator = make_integrator(IntegratorKind::kRadau5, o);
+    integrator->initialize(system, 0.0, x0);
+    runs[k] = integrate(*integrator, 5.0);
+    ASSERT_EQ(runs[k].status, StepStatus::kOk);
+    errors[k] = (runs[k].x.head(3) - exact.x.head(3)).cwiseAbs().maxCoeff();
+  }
+  std::printf("[ radau5   ] kinematic row eliminated / not: %ld / %ld steps, errors %.1e / %.1e\n",
+              runs[1].stats.steps, runs[0].stats.steps, errors[1], errors[0]);
+  EXPECT_NEAR(static_cast<double>(runs[1].stats.steps), static_cast<double>(runs[0].stats.steps),
+              0.02 * runs[0].stats.steps);
+  EXPECT_LT(errors[1], 3.0 * errors[0]);
+  EXPECT_LT(errors[0], 3.0 * errors[1]);
+}
+
 }  // namespace
 }  // namespace cranelab

@@ -23,6 +23,12 @@ class OdeSystem {
   // a cost). Integrators that build a Jacobian skip its column. Called at initialisation only.
   virtual bool is_quadrature(int /*i*/) const { return false; }
 
+  // The number d of leading states whose rates are exactly the next d states: x = [q, v, ...] with
+  // qdot = v, a mechanical system's kinematic rows, so that J's first d rows are [0 I 0]. An
+  // integrator that solves with s I - J may then eliminate q (radau5: a system of size n - d
+  // instead of n). 0 (no such structure) by default; called at initialisation.
+  virtual int second_order_count() const { return 0; }
+
   // Jacobian columns the system knows exactly, so that an integrator that builds a
   // difference-quotient Jacobian (rodas4) need not difference them: the components
   // [first, first + count) (none by default; called at initialisation).

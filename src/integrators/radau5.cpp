@@ -55,12 +55,23 @@ void Radau5Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
     f_[k].setZero(n);
     cont_[k].setZero(n);
   }
-  e1_.setZero(nf, nf);
-  e2_.setZero(nf, nf);
-  lu1_ = DenseLu(nf);
-  lu2_ = ComplexDenseLu(nf);
+  // The kinematic rows (OdeSystem::second_order_count) are eliminated when they are the first
+  // 2 d feedback states, q and v.
+  second_order_ = system.second_order_count();
+  const std::vector<int>& feedback = jacobian_.feedback();
+  bool leading = second_order_ > 0 && 2 * second_order_ <= nf;
+  for (int a = 0; leading && a < 2 * second_order_; ++a) leading = feedback[a] == a;
+  if (!leading) second_order_ = 0;
+  const int m = nf - second_order_;
+  e1_.setZero(m, m);
+  e2_.setZero(m, m);
+  lu1_ = DenseLu(m);
+  lu2_ = ComplexDenseLu(m);
+  coupling_.setZero(m, second_order_);
   block_real_.setZero(nf);
   block_complex_.setZero(nf);
+  reduced_real_.setZero(m);
+  reduced_complex_.setZero(m);
   mask_ = integrator_checks::error_mask(system, n, options_);
   stats_ = {};
   steps_since_initialize_ = 0;
@@ -93,31 +104,79 @@ void Radau5Integrator::restart(double t, const Eigen::VectorXd& x) {
 
 void Radau5Integrator::build_jacobian() {
   stats_.rhs_evaluations += jacobian_.build(*system_, t_, x_, f0_, scratch_);
+  gather_coupling();
   ++stats_.jacobian_evaluations;
   jacobian_current_ = true;
   jacobian_fresh_ = true;
   h_factored_ = 0.0;
 }
 
+// With d kinematic rows, -J = [[0, -I, 0], [M_vq, M_vv, M_vz], [M_zq, M_zv, M_zz]] (M = -J over the
+// feedback states q, v, z), and (s I - J) x = r is, with x_v = s x_q - r_q,
+//   [[s^2 I + s M_vv + M_vq, M_vz], [M_zq + s M_zv, s I + M_zz]] [x_q; x_z]
+//     = [r_v + s r_q + M_vv r_q; r_z + M_zv r_q],
+// a system of size n_feedback - d, whose trailing block is still diagonal where M_zz = 0 (the
+// adaptive parameters). With d = 0 it is s I - J itself.
+template <typename Matrix, typename Scalar>
+void Radau5Integrator::reduced_matrix(Scalar s, Matrix& e) const {
+  const Eigen::MatrixXd& minus_j = jacobian_.minus_jff();
+  const int d = second_order_;
+  const int m = static_cast<int>(e.rows());
+  for (int j = 0; j < m; ++j) {
+    const int column = j < d ? j : j + d;  // q, then z
+    for (int i = 0; i < m; ++i) e(i, j) = minus_j(i + d, column);
+  }
+  for (int j = 0; j < d; ++j) {
+    for (int i = 0; i < m; ++i) e(i, j) += s * coupling_(i, j);
+    e(j, j) += s * s;
+  }
+  for (int j = d; j < m; ++j) e(j, j) += s;
+}
+
 bool Radau5Integrator::factor(double h) {
   fac1_ = tab::kGamma / h;
   alpha_h_ = tab::kAlpha / h;
   beta_h_ = tab::kBeta / h;
-  const Eigen::MatrixXd& minus_j = jacobian_.minus_jff();
-  e1_ = minus_j;
-  e1_.diagonal().array() += fac1_;
-  e2_ = minus_j.cast<std::complex<double>>();
-  e2_.diagonal().array() += std::complex<double>(alpha_h_, beta_h_);
+  reduced_matrix(fac1_, e1_);
+  reduced_matrix(std::complex<double>(alpha_h_, beta_h_), e2_);
   const bool regular = lu1_.factor(e1_) < 0 && lu2_.factor(e2_) < 0;
   h_factored_ = regular ? h : 0.0;
   return regular;
+}
+
+void Radau5Integrator::gather_coupling() {
+  const Eigen::MatrixXd& minus_j = jacobian_.minus_jff();
+  const int d = second_order_;
+  for (int j = 0; j < d; ++j)
+    for (int i = 0; i < coupling_.rows(); ++i) coupling_(i, j) = minus_j(i + d, j + d);
+}
+
+template <typename Vector, typename Scalar>
+void Radau5Integrator::reduced_solve(Scalar s, Vector& block, Vector& reduced,
+                                     const auto& lu) const {
+  // block holds r over the feedback states on entry and x on return.
+  const int d = second_order_;
+  const int m = static_cast<int>(reduced.size());
+  for (int i = 0; i < m; ++i) reduced(i) = block(i + d);
+  for (int j = 0; j < d; ++j) {
+    const Scalar rq = block(j);
+    for (int i = 0; i < m; ++i) reduced(i) += coupling_(i, j) * rq;
+    reduced(j) += s * rq;
+  }
+  lu.solve_in_place(reduced);
+  for (int j = 0; j < d; ++j) {
+    const Scalar xq = reduced(j);
+    block(j + d) = s * xq - block(j);
+    block(j) = xq;
+  }
+  for (int i = d; i < m; ++i) block(i + d) = reduced(i);
 }
 
 void Radau5Integrator::solve_real(Eigen::VectorXd& r, bool couple_quadratures) {
   const std::vector<int>& feedback = jacobian_.feedback();
   const int nf = jacobian_.feedback_count();
   for (int a = 0; a < nf; ++a) block_real_(a) = r(feedback[a]);
-  lu1_.solve_in_place(block_real_);
+  reduced_solve(fac1_, block_real_, reduced_real_, lu1_);
   for (int a = 0; a < nf; ++a) r(feedback[a]) = block_real_(a);
   // Quadrature rows: fac1 k_q - J_qF k_F = r_q (without J_qF: k_q = r_q / fac1).
   for (int q = 0; q < jacobian_.quadrature_count(); ++q) {
@@ -132,7 +191,7 @@ void Radau5Integrator::solve_complex(Eigen::VectorXd& re, Eigen::VectorXd& im,
   const std::vector<int>& feedback = jacobian_.feedback();
   const int nf = jacobian_.feedback_count();
   for (int a = 0; a < nf; ++a) block_complex_(a) = {re(feedback[a]), im(feedback[a])};
-  lu2_.solve_in_place(block_complex_);
+  reduced_solve(std::complex<double>(alpha_h_, beta_h_), block_complex_, reduced_complex_, lu2_);
   for (int a = 0; a < nf; ++a) {
     re(feedback[a]) = block_complex_(a).real();
     im(feedback[a]) = block_complex_(a).imag();

@@ -6,11 +6,13 @@
 // A step solves the collocation system for the stage increments Z_i = X_i - x0 (i = 1..3, at
 // t0 + c_i h) by a simplified Newton iteration with one Jacobian J = df/dx. Transformed by T^-1
 // (radau5_tableau.h), its 3n x 3n matrix splits into a real n x n system E1 = gamma / h I - J and a
-// complex one E2 = (alpha + i beta) / h I - J, each factored once per step size. Per iteration:
-// three evaluations of f and one solve of each. The iteration starts from the previous step's
-// collocation polynomial, extrapolated, and stops (radau5.f) when theta / (1 - theta) |dW| <= kappa
-// with the observed contraction theta and kappa = max(10 eps / rtol', min(0.03, rtol'^(1/2))); a
-// predicted failure shrinks the step, theta >= 0.99 or 7 iterations halve it.
+// complex one E2 = (alpha + i beta) / h I - J, each factored once per step size. Where the system
+// declares kinematic rows qdot = v (OdeSystem::second_order_count: the crane's q), E1 and E2 are
+// reduced by them to systems over (v, z) of size n - d (radau5.cpp), halving the plant's part. Per
+// iteration: three evaluations of f and one solve of each. The iteration starts from the previous
+// step's collocation polynomial, extrapolated, and stops (radau5.f) when theta / (1 - theta) |dW|
+// <= kappa with the observed contraction theta and kappa = max(10 eps / rtol', min(0.03,
+// rtol'^(1/2))); a predicted failure shrinks the step, theta >= 0.99 or 7 iterations halve it.
 //
 // The error estimate is radau5.f's: (gamma / h I - J)^-1 (f(x0) + (d1 Z1 + d2 Z2 + d3 Z3) / h), of
 // order 3, filtered once more through E1 when it fails on a first or rejected step (so that it
@@ -77,6 +79,13 @@ class Radau5Integrator final : public Integrator {
   void restart(double t, const Eigen::VectorXd& x);
   void build_jacobian();  // J at (t_, x_), f0_ being f(t_, x_)
   bool factor(double h);  // E1 and E2 for h; false if one is singular
+  // s I - J over the feedback states, its kinematic rows eliminated (radau5.cpp), into e.
+  template <typename Matrix, typename Scalar>
+  void reduced_matrix(Scalar s, Matrix& e) const;
+  // block <- (s I - J)^-1 block over the feedback states, by the factors lu of reduced_matrix(s).
+  template <typename Vector, typename Scalar>
+  void reduced_solve(Scalar s, Vector& block, Vector& reduced, const auto& lu) const;
+  void gather_coupling();  // coupling_ from the last Jacobian
   // The simplified Newton iteration for a step of size h. kSlow sets h_retry, the step it predicts
   // would converge.
   Newton newton(double h, double& h_retry);
@@ -117,8 +126,10 @@ class Radau5Integrator final : public Integrator {
   Eigen::MatrixXcd e2_;
   DenseLu lu1_;
   ComplexDenseLu lu2_;
-  Eigen::VectorXd block_real_;
-  Eigen::VectorXcd block_complex_;
+  int second_order_ = 0;      // d kinematic rows eliminated (OdeSystem::second_order_count)
+  Eigen::MatrixXd coupling_;  // [M_vv; M_zv]: -J at the v and z rows and the v columns
+  Eigen::VectorXd block_real_, reduced_real_;
+  Eigen::VectorXcd block_complex_, reduced_complex_;
 
   Eigen::VectorXd x_, f0_, stage_, scratch_, estimate_, inverse_scale_;
   Eigen::VectorXd z_[3];     // stage increments X_i - x0
