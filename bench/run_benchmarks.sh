@@ -58,11 +58,12 @@ echo
 # RK45 is Dormand-Prince 5(4) like cranelab's dopri5, DOP853 Dormand-Prince 8(5,3) like its
 # dop853; BDF and LSODA are the implicit/switching methods to set against cvode. LSODA and DOP853
 # are left out on held_n2, where LSODA takes as long as BDF and tells nothing more (both about 3e5
-# RHS evaluations) and DOP853 is held by the stiff axial mode like RK45 (2e5 evaluations, ~30 s).
+# RHS evaluations) and DOP853 is held by the stiff axial mode like RK45 (2e5 evaluations, ~30 s);
+# Radau (order 5, like radau5) is run there, where the stiff mode makes it the method to compare.
 : > "$OUT/scipy.jsonl"
 for scenario in "${SCENARIOS[@]}"; do
   case "$(basename "$scenario")" in
-    held_n2.toml) methods=RK45,BDF ;;
+    held_n2.toml) methods=RK45,BDF,Radau ;;
     *) methods=RK45,DOP853,LSODA,BDF ;;
   esac
   "$PYTHON" "$ROOT/bench/scipy_reference.py" --repeats "$PY_REPEATS" --methods "$methods" \
@@ -96,7 +97,7 @@ print("| scenario | cranelab | wall [ms] | SciPy | wall [ms] | ratio cranelab/Sc
 print("|---|---|---:|---|---:|---:|---:|---:|")
 for s in scenarios:
     for integrator, methods in (("dopri5", ("RK45", "LSODA")), ("dop853", ("DOP853",)),
-                                ("cvode", ("BDF", "LSODA"))):
+                                ("cvode", ("BDF", "LSODA")), ("radau5", ("Radau",))):
         c = sampled(s, integrator)
         for m in methods:
             p = next((r for (ss, mm, _), r in scipy.items() if ss == s and mm == m and r["rtol"] > 1e-11), None)

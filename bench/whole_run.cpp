@@ -382,6 +382,14 @@ void bench_scenario(const std::string& path, int repeats, double rk4_step, doubl
   SimulationOptions radau = base;
   radau.integrator = IntegratorKind::kRadau5;
   add("radau5", tol, radau);
+  // RADAU5's error test reads 0.1 rtol^(2/3) (46x rtol at 1e-8): the same run at rtol / 100 has the
+  // error the other implicit methods reach at rtol.
+  if (rtol >= 1e-9) {
+    SimulationOptions tight = radau;
+    tight.integrator_options.rtol = rtol / 100.0;
+    tight.integrator_options.atol = atol / 100.0;
+    add("radau5", fmt::format("rtol {:g}, atol {:g}", rtol / 100.0, atol / 100.0), tight);
+  }
 
   for (const auto& [table, table_name] :
        {std::pair{cranelab::ArkodeDirkTable::kArk436L2SA, "ARK436L2SA"},
