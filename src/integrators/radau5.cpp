@@ -22,7 +22,7 @@ constexpr double kMinErrorAccepted = 1e-2;
 // THET: J is kept for the next step when Newton contracted this well. radau5.f's default is 0.001
 // "for small systems"; here a Jacobian costs n_feedback evaluations (10 on the N = 2 crane) against
 // 3 per Newton iteration, and 0.01 measured fastest on held_n2, mu_tip_3_4 and the flexible
-// sliding-mode runs (docs/performance.md, section 0 of the eleventh session).
+// sliding-mode runs (docs/performance.md, eleventh session).
 constexpr double kJacobianReuse = 0.01;
 constexpr double kFreezeLow = 1.0;   // QUOT1, QUOT2: keep h (and E1, E2) when h_new / h is
 constexpr double kFreezeHigh = 1.2;  // in [QUOT1, QUOT2]
