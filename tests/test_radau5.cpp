@@ -256,7 +256,7 @@ TEST(Radau5, SolvesTheStiffVanDerPolOscillator) {
       r.x[0], r.x[1]);
   EXPECT_NEAR(r.x[0], 1.7061674375, 1e-5);
   EXPECT_NEAR(r.x[1], -0.8928100166, 1e-5);
-  EXPECT_LT(r.stats.steps, 1000);  // radau5.f: ~200 steps at this tolerance
+  EXPECT_LT(r.stats.steps, 1000);
 }
 
 // The cable's case: a lightly damped stiff mode (zeta = 0.02 at 2810 rad/s) driven
@@ -340,9 +340,11 @@ TEST(Radau5, QuadratureIsSolvedBySubstitutionToTheSameSolution) {
   EXPECT_LT((ra.x - exact).cwiseAbs().maxCoeff(), 1e-8);
   EXPECT_LT((rb.x - exact).cwiseAbs().maxCoeff(), 1e-8);
   EXPECT_LT((ra.x - rb.x).cwiseAbs().maxCoeff(), 1e-9);
-  // The declared run differences one column per Jacobian instead of two.
-  EXPECT_LT(rb.stats.rhs_evaluations - rb.stats.jacobian_evaluations,
-            ra.stats.rhs_evaluations - ra.stats.jacobian_evaluations + 10 * ra.stats.steps);
+  // The same iterations, and one evaluation fewer per Jacobian: the declared run differences one
+  // column instead of two.
+  EXPECT_EQ(rb.stats.steps, ra.stats.steps);
+  EXPECT_EQ(rb.stats.jacobian_evaluations, ra.stats.jacobian_evaluations);
+  EXPECT_EQ(ra.stats.rhs_evaluations - rb.stats.rhs_evaluations, ra.stats.jacobian_evaluations);
 }
 
 // A damped pendulum driven by a slow force with an adaptive-like state z (z' = -x1, read by no
@@ -396,6 +398,53 @@ TEST(Radau5, EliminatingTheKinematicRowsKeepsStepsAndAccuracy) {
               0.02 * runs[0].stats.steps);
   EXPECT_LT(errors[1], 3.0 * errors[0]);
   EXPECT_LT(errors[0], 3.0 * errors[1]);
+}
+
+constexpr double kK = 100.0, kC = 0.7;  // the oscillator below: w = 10 rad/s
+
+// The elimination itself, sharply: a damped, forced linear oscillator q'' = -k q - c v + g(t) with
+// its Jacobian given exactly, at fixed steps. One Newton iteration then solves the collocation
+// system to round-off whichever way the linear systems are solved, so the declared run (E1, E2
+// reduced to the v row) and the undeclared one (full 2 x 2) agree to round-off at every step,
+// for steps from h w = 0.02 to 200 (s = gamma / h from 3.6e3 to 0.36 k^(1/2)).
+TEST(Radau5, EliminatedSystemsSolveTheCollocationEquationsExactly) {
+  class Oscillator final : public OdeSystem {
+   public:
+    explicit Oscillator(bool declare) : declare_(declare) {}
+    int dimension() const override { return 2; }
+    int second_order_count() const override { return declare_ ? 1 : 0; }
+    void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
+                     Eigen::Ref<VectorXd> xdot) override {
+      xdot[0] = x[1];
+      xdot[1] = -kK * x[0] - kC * x[1] + std::cos(3.0 * t);
+    }
+    ColumnRange exact_jacobian_columns() const override { return {0, 2}; }
+    bool jacobian_columns(double, const Eigen::Ref<const VectorXd>&,
+                          const Eigen::Ref<const VectorXd>&,
+                          Eigen::Ref<MatrixXd> columns) override {
+      columns << 0.0, 1.0, -kK, -kC;
+      return true;
+    }
+
+   private:
+    bool declare_;
+  };
+  for (double h : {2e-4, 1e-2, 0.5, 2.0}) {
+    Eigen::Vector2d ends[2];
+    for (int k = 0; k < 2; ++k) {
+      Oscillator system(k == 1);
+      auto integrator = make_integrator(IntegratorKind::kRadau5, fixed_steps(h));
+      integrator->initialize(system, 0.0, Eigen::Vector2d(1.0, 0.0));
+      const RunResult r = integrate(*integrator, 40.0 * h);
+      ASSERT_EQ(r.status, StepStatus::kOk);
+      EXPECT_EQ(r.stats.rejected_steps, 0);
+      ends[k] = r.x;
+    }
+    const double scale = ends[0].cwiseAbs().maxCoeff();
+    std::printf("[ radau5   ] h = %g: eliminated / full differ by %.1e (of %.2e)\n", h,
+                (ends[1] - ends[0]).cwiseAbs().maxCoeff(), scale);
+    EXPECT_LT((ends[1] - ends[0]).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + scale)) << "h = " << h;
+  }
 }
 
 }  // namespace

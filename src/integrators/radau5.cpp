@@ -27,6 +27,7 @@ constexpr double kJacobianReuse = 0.01;
 constexpr double kFreezeLow = 1.0;   // QUOT1, QUOT2: keep h (and E1, E2) when h_new / h is
 constexpr double kFreezeHigh = 1.2;  // in [QUOT1, QUOT2]
 constexpr double kDivergence = 0.99;
+constexpr double kSameStep = 1e-12;  // relative: E1 and E2 of a step this close are reused
 constexpr double kNewtonFailureShrink = 0.5;
 constexpr double kFirstRejectionShrink = 0.1;
 // The error estimate is of order 3 (local error h^4): the first step's guess is made for that.
@@ -112,25 +113,26 @@ void Radau5Integrator::build_jacobian() {
 }
 
 // With d kinematic rows, -J = [[0, -I, 0], [M_vq, M_vv, M_vz], [M_zq, M_zv, M_zz]] (M = -J over the
-// feedback states q, v, z), and (s I - J) x = r is, with x_v = s x_q - r_q,
-//   [[s^2 I + s M_vv + M_vq, M_vz], [M_zq + s M_zv, s I + M_zz]] [x_q; x_z]
-//     = [r_v + s r_q + M_vv r_q; r_z + M_zv r_q],
+// feedback states q, v, z), and (s I - J) x = r is, with x_q = (r_q + x_v) / s (radau5.f's M1
+// form),
+//   [[s I + M_vv + M_vq / s, M_vz], [M_zv + M_zq / s, s I + M_zz]] [x_v; x_z]
+//     = [r_v - M_vq r_q / s; r_z - M_zq r_q / s],
 // a system of size n_feedback - d, whose trailing block is still diagonal where M_zz = 0 (the
-// adaptive parameters). With d = 0 it is s I - J itself.
+// adaptive parameters). With d = 0 it is s I - J itself. (Solving for x_q instead and recovering
+// x_v = s x_q - r_q would lose accuracy like 1 / h.)
 template <typename Matrix, typename Scalar>
 void Radau5Integrator::reduced_matrix(Scalar s, Matrix& e) const {
   const Eigen::MatrixXd& minus_j = jacobian_.minus_jff();
   const int d = second_order_;
   const int m = static_cast<int>(e.rows());
-  for (int j = 0; j < m; ++j) {
-    const int column = j < d ? j : j + d;  // q, then z
-    for (int i = 0; i < m; ++i) e(i, j) = minus_j(i + d, column);
+  for (int j = 0; j < m; ++j)
+    for (int i = 0; i < m; ++i) e(i, j) = minus_j(i + d, j + d);
+  if (d > 0) {
+    const Scalar inverse = Scalar(1) / s;
+    for (int j = 0; j < d; ++j)
+      for (int i = 0; i < m; ++i) e(i, j) += inverse * coupling_(i, j);
   }
-  for (int j = 0; j < d; ++j) {
-    for (int i = 0; i < m; ++i) e(i, j) += s * coupling_(i, j);
-    e(j, j) += s * s;
-  }
-  for (int j = d; j < m; ++j) e(j, j) += s;
+  for (int j = 0; j < m; ++j) e(j, j) += s;
 }
 
 bool Radau5Integrator::factor(double h) {
@@ -148,7 +150,7 @@ void Radau5Integrator::gather_coupling() {
   const Eigen::MatrixXd& minus_j = jacobian_.minus_jff();
   const int d = second_order_;
   for (int j = 0; j < d; ++j)
-    for (int i = 0; i < coupling_.rows(); ++i) coupling_(i, j) = minus_j(i + d, j + d);
+    for (int i = 0; i < coupling_.rows(); ++i) coupling_(i, j) = minus_j(i + d, j);
 }
 
 template <typename Vector, typename Scalar>
@@ -158,18 +160,19 @@ void Radau5Integrator::reduced_solve(Scalar s, Vector& block, Vector& reduced,
   const int d = second_order_;
   const int m = static_cast<int>(reduced.size());
   for (int i = 0; i < m; ++i) reduced(i) = block(i + d);
-  for (int j = 0; j < d; ++j) {
-    const Scalar rq = block(j);
-    for (int i = 0; i < m; ++i) reduced(i) += coupling_(i, j) * rq;
-    reduced(j) += s * rq;
+  if (d > 0) {
+    const Scalar inverse = Scalar(1) / s;
+    for (int j = 0; j < d; ++j) {
+      const Scalar rq = inverse * block(j);
+      for (int i = 0; i < m; ++i) reduced(i) -= coupling_(i, j) * rq;
+    }
   }
   lu.solve_in_place(reduced);
-  for (int j = 0; j < d; ++j) {
-    const Scalar xq = reduced(j);
-    block(j + d) = s * xq - block(j);
-    block(j) = xq;
+  if (d > 0) {
+    const Scalar inverse = Scalar(1) / s;
+    for (int j = 0; j < d; ++j) block(j) = inverse * (block(j) + reduced(j));
   }
-  for (int i = d; i < m; ++i) block(i + d) = reduced(i);
+  for (int i = 0; i < m; ++i) block(i + d) = reduced(i);
 }
 
 void Radau5Integrator::solve_real(Eigen::VectorXd& r, bool couple_quadratures) {
@@ -218,7 +221,7 @@ double Radau5Integrator::scaled_rms(const Eigen::VectorXd& v) const {
   return std::sqrt((v.array() * inverse_scale_.array()).square().sum() / mask_.count);
 }
 
-Radau5Integrator::Newton Radau5Integrator::newton(double h, double& h_retry) {
+Radau5Integrator::Newton Radau5Integrator::newton(double h, double t_new, double& h_retry) {
   const Eigen::Index n = x_.size();
   if (has_step_) {
     // Starting values: the last step's collocation polynomial, extrapolated (radau5.f).
@@ -245,7 +248,10 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double& h_retry) {
   faccon_ = std::pow(std::max(faccon_, kEpsilon), 0.8);
   theta_ = kJacobianReuse;
   double dyno_old = 0.0, thq_old = 0.0;
-  const double times[3] = {t_ + tab::kC1 * h, t_ + tab::kC2 * h, t_ + h};
+  // The collocation equations for this h (the factorisations may be of an h within round-off).
+  const double gamma_h = tab::kGamma / h, alpha_h = tab::kAlpha / h, beta_h = tab::kBeta / h;
+  // The last node is t_new itself: t_ + h can round past t_stop.
+  const double times[3] = {t_ + tab::kC1 * h, t_ + tab::kC2 * h, t_new};
   for (newton_iterations_ = 0;;) {
     if (newton_iterations_ >= kMaxNewton) return Newton::kFailed;
     for (int k = 0; k < 3; ++k) {
@@ -259,9 +265,9 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double& h_retry) {
       const double b1 = tab::kTi[0][0] * a1 + tab::kTi[0][1] * a2 + tab::kTi[0][2] * a3;
       const double b2 = tab::kTi[1][0] * a1 + tab::kTi[1][1] * a2 + tab::kTi[1][2] * a3;
       const double b3 = tab::kTi[2][0] * a1 + tab::kTi[2][1] * a2 + tab::kTi[2][2] * a3;
-      f_[0](i) = b1 - fac1_ * w_[0](i);
-      f_[1](i) = b2 - alpha_h_ * w_[1](i) + beta_h_ * w_[2](i);
-      f_[2](i) = b3 - beta_h_ * w_[1](i) - alpha_h_ * w_[2](i);
+      f_[0](i) = b1 - gamma_h * w_[0](i);
+      f_[1](i) = b2 - alpha_h * w_[1](i) + beta_h * w_[2](i);
+      f_[2](i) = b3 - beta_h * w_[1](i) - alpha_h * w_[2](i);
     }
     solve_real(f_[0], options_.quadrature_error_control);
     solve_complex(f_[1], f_[2], options_.quadrature_error_control);
@@ -349,12 +355,14 @@ StepStatus Radau5Integrator::step(double t_stop) {
     const auto [t_new, landing] = integrator_checks::step_target(t_, h_, t_stop, options_.max_step);
     const double h = t_new - t_;
 
-    if (h != h_factored_ && !factor(h)) {
+    // A step kept at the same size (below) lands within round-off of it: t_ + h_ - t_ != h_.
+    const bool factored = std::abs(h - h_factored_) <= kSameStep * h;
+    if (!factored && !factor(h)) {
       if (retry(integrator_checks::kNonFiniteShrink * h)) return StepStatus::kNonFinite;
       continue;
     }
     double h_retry = 0.0;
-    const Newton outcome = newton(h, h_retry);
+    const Newton outcome = newton(h, t_new, h_retry);
     if (outcome == Newton::kNonFinite) {
       if (retry(integrator_checks::kNonFiniteShrink * h)) return StepStatus::kNonFinite;
       continue;

@@ -8,7 +8,8 @@
 // (radau5_tableau.h), its 3n x 3n matrix splits into a real n x n system E1 = gamma / h I - J and a
 // complex one E2 = (alpha + i beta) / h I - J, each factored once per step size. Where the system
 // declares kinematic rows qdot = v (OdeSystem::second_order_count: the crane's q), E1 and E2 are
-// reduced by them to systems over (v, z) of size n - d (radau5.cpp), halving the plant's part. Per
+// reduced by them to systems over (v, z) of size n - d, as radau5.f does for second-order
+// problems (its M1 > 0; radau5.cpp), halving the plant's part. Per
 // iteration: three evaluations of f and one solve of each. The iteration starts from the previous
 // step's collocation polynomial, extrapolated, and stops (radau5.f) when theta / (1 - theta) |dW|
 // <= kappa with the observed contraction theta and kappa = max(10 eps / rtol', min(0.03,
@@ -27,7 +28,10 @@
 // be several steps old which no test would check. Step control (radau5.f): h_new = h / q, q =
 // err^(1/4) / min(0.9, 0.9 (1 + 2 n_it) / (newt + 2 n_it)) clamped to [1/8, 5], Gustafsson's
 // predictive controller from the second accepted step, no growth right after a rejection, and a
-// first step that fails cut tenfold.
+// first step after initialize() that fails cut tenfold (after reinitialize() the step hint is
+// kept, as in the other integrators). Unlike radau5.f, the first step is Hairer's hinit for an
+// estimate of order 3 (integrator_checks.h), and a step within 1 % of t_stop is stretched onto it
+// (integrator_checks::step_target) and does not shrink the next proposal.
 //
 // Jacobian and factorisations are reused (radau5.f): J is kept for the next step when the last
 // Newton iteration contracted with theta <= 0.01 (radau5.f: 0.001), and then the step size too (and
@@ -88,7 +92,7 @@ class Radau5Integrator final : public Integrator {
   void gather_coupling();  // coupling_ from the last Jacobian
   // The simplified Newton iteration for a step of size h. kSlow sets h_retry, the step it predicts
   // would converge.
-  Newton newton(double h, double& h_retry);
+  Newton newton(double h, double t_new, double& h_retry);
   // The scaled error norm of the converged step, NaN if not finite.
   double error_estimate(double h);
   // r <- E1^-1 r, and (re + i im) <- E2^-1 (re + i im): the feedback block by LU, the quadrature
@@ -110,7 +114,8 @@ class Radau5Integrator final : public Integrator {
   double h_accepted_ = 0.0;  // Gustafsson's controller (0 = no accepted step yet)
   double error_accepted_ = 0.0;
   double h_factored_ = 0.0;  // the h of E1, E2 (0 = not factored for the current J)
-  double fac1_ = 0.0, alpha_h_ = 0.0, beta_h_ = 0.0;  // gamma / h, alpha / h, beta / h
+  // gamma / h, alpha / h, beta / h of E1 and E2 (h = h_factored_), which their solves use.
+  double fac1_ = 0.0, alpha_h_ = 0.0, beta_h_ = 0.0;
   double faccon_ = 1.0;  // the last contraction factor theta / (1 - theta)
   double theta_ = 0.0;   // the last observed contraction
   int newton_iterations_ = 0;
