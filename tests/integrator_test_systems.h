@@ -1,5 +1,6 @@
 // Closed-form ODE systems and helpers shared by the integrator suites (test_integrators.cpp,
-// test_arkode.cpp): each system states its exact solution or the behaviour it provokes.
+// test_arkode.cpp, test_rodas4.cpp, test_radau5.cpp): each system states its exact solution or the
+// behaviour it provokes.
 #pragma once
 
 #include <cmath>
@@ -98,6 +99,48 @@ class ThrowingSystem final : public OdeSystem {
     xdot[0] = 1.0;
   }
 };
+
+// Prothero & Robinson: x' = lambda (x - sin t) + cos t, x = sin t for x(0) = 0. Stiff for
+// lambda = -1e6: an explicit method needs h < 3.3e-6.
+class ProtheroRobinson final : public OdeSystem {
+ public:
+  explicit ProtheroRobinson(double lambda) : lambda_(lambda) {}
+  int dimension() const override { return 1; }
+  void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
+                   Eigen::Ref<VectorXd> xdot) override {
+    xdot[0] = lambda_ * (x[0] - std::sin(t)) + std::cos(t);
+  }
+
+ private:
+  double lambda_;
+};
+
+// A stiff linear oscillator with light damping (zeta = 0.02 at 2810 rad/s, the Section 3.4 cable's
+// second mode) driven quasi-statically through its position by a slow one (1 rad/s):
+// x = (x0, x1) slow, (x2, x3) fast. From (1, 0, 1, 0) the fast mode starts on its quasi-static
+// path (to O(1 / w^2)) and stays quiet; x0 = cos t, and x2 lags it by 2 zeta x1 / w.
+class StiffModeUnderSlowOne final : public OdeSystem {
+ public:
+  int dimension() const override { return 4; }
+  void derivatives(double, const Eigen::Ref<const VectorXd>& x,
+                   Eigen::Ref<VectorXd> xdot) override {
+    constexpr double w = 2810.0, z = 0.02, ws = 1.0;
+    xdot[0] = x[1];
+    xdot[1] = -ws * ws * x[0];
+    xdot[2] = x[3];
+    xdot[3] = -w * w * (x[2] - x[0]) - 2.0 * z * w * x[3];
+  }
+};
+
+// Every step accepted at exactly h: max_step = initial_step = h and a tolerance no error reaches.
+inline IntegratorOptions fixed_steps(double h) {
+  IntegratorOptions o;
+  o.rtol = 0.5;
+  o.atol = 1e6;
+  o.initial_step = h;
+  o.max_step = h;
+  return o;
+}
 
 struct RunResult {
   StepStatus status = StepStatus::kOk;

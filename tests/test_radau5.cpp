@@ -28,6 +28,8 @@ using Eigen::VectorXd;
 using test_systems::integrate;
 using test_systems::log_log_slope;
 using test_systems::RunResult;
+using test_systems::fixed_steps;
+using test_systems::ProtheroRobinson;
 namespace tab = radau5_tableau;
 
 constexpr double kRoundOff = 1e-14;
@@ -143,16 +145,6 @@ class ForcedLinear final : public OdeSystem {
   }
 };
 
-// Every step accepted at exactly h: max_step = initial_step = h and a tolerance no error reaches.
-IntegratorOptions fixed_steps(double h) {
-  IntegratorOptions o;
-  o.rtol = 0.5;
-  o.atol = 1e6;
-  o.initial_step = h;
-  o.max_step = h;
-  return o;
-}
-
 TEST(Radau5, FifthOrderAtFixedStepsAndThirdOrderDenseOutput) {
   constexpr double kEnd = 4.0;
   std::vector<double> hs, errors, dense_errors;
@@ -191,21 +183,6 @@ TEST(Radau5, FifthOrderAtFixedStepsAndThirdOrderDenseOutput) {
   // The collocation polynomial inside the steps: stage order 3, O(h^4) locally.
   EXPECT_GT(dense_slope, 3.6);
 }
-
-// Prothero & Robinson: x' = lambda (x - sin t) + cos t, x = sin t for x(0) = 0. Stiff for
-// lambda = -1e6: an explicit method needs h < 3.3e-6.
-class ProtheroRobinson final : public OdeSystem {
- public:
-  explicit ProtheroRobinson(double lambda) : lambda_(lambda) {}
-  int dimension() const override { return 1; }
-  void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
-                   Eigen::Ref<VectorXd> xdot) override {
-    xdot[0] = lambda_ * (x[0] - std::sin(t)) + std::cos(t);
-  }
-
- private:
-  double lambda_;
-};
 
 TEST(Radau5, StepsOverAStiffModeAndStaysOnTheSlowSolution) {
   ProtheroRobinson system(-1e6);
@@ -263,18 +240,7 @@ TEST(Radau5, SolvesTheStiffVanDerPolOscillator) {
 // quasi-statically by a slow one. radau5 steps far past the stiff period, and with order 5 in
 // fewer steps than rodas4 at the same tolerance.
 TEST(Radau5, LightlyDampedStiffModeAtRestDoesNotPinTheStep) {
-  class Coupled final : public OdeSystem {
-   public:
-    int dimension() const override { return 4; }
-    void derivatives(double, const Eigen::Ref<const VectorXd>& x,
-                     Eigen::Ref<VectorXd> xdot) override {
-      constexpr double w = 2810.0, z = 0.02, ws = 1.0;
-      xdot[0] = x[1];
-      xdot[1] = -ws * ws * x[0];
-      xdot[2] = x[3];
-      xdot[3] = -w * w * (x[2] - x[0]) - 2.0 * z * w * x[3];
-    }
-  } system;
+  test_systems::StiffModeUnderSlowOne system;
   IntegratorOptions o;
   o.rtol = 1e-8;
   o.atol = 1e-10;

@@ -30,6 +30,8 @@ using Eigen::VectorXd;
 using test_systems::integrate;
 using test_systems::log_log_slope;
 using test_systems::RunResult;
+using test_systems::fixed_steps;
+using test_systems::ProtheroRobinson;
 namespace tab = rodas4_tableau;
 
 constexpr int kS = tab::kStages;
@@ -191,16 +193,6 @@ class Rational final : public OdeSystem {
   bool declare_;
 };
 
-// Every step accepted at exactly h: max_step = initial_step = h and a tolerance no error reaches.
-IntegratorOptions fixed_steps(double h) {
-  IntegratorOptions o;
-  o.rtol = 0.5;
-  o.atol = 1e6;
-  o.initial_step = h;
-  o.max_step = h;
-  return o;
-}
-
 TEST(Rodas4, FourthOrderAtFixedStepsOnANonAutonomousProblem) {
   constexpr double kEnd = 2.0;
   std::vector<double> hs, errors, dense_errors;
@@ -259,21 +251,6 @@ TEST(Rodas4, QuadratureColumnsAreSkippedWithoutChangingTheSolution) {
   EXPECT_LT((rb.x - Rational::exact(3.0)).cwiseAbs().maxCoeff(), 1e-6);
 }
 
-// Prothero & Robinson: x' = lambda (x - sin t) + cos t, x = sin t for x(0) = 0. Stiff for
-// lambda = -1e6: an explicit method needs h < 3.3e-6.
-class ProtheroRobinson final : public OdeSystem {
- public:
-  explicit ProtheroRobinson(double lambda) : lambda_(lambda) {}
-  int dimension() const override { return 1; }
-  void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
-                   Eigen::Ref<VectorXd> xdot) override {
-    xdot[0] = lambda_ * (x[0] - std::sin(t)) + std::cos(t);
-  }
-
- private:
-  double lambda_;
-};
-
 TEST(Rodas4, StepsOverAStiffModeAndStaysOnTheSlowSolution) {
   ProtheroRobinson system(-1e6);
   IntegratorOptions o;
@@ -295,19 +272,7 @@ TEST(Rodas4, StepsOverAStiffModeAndStaysOnTheSlowSolution) {
 // second mode) coupled to a slow one: the stiff mode, started at rest, stays quiet and the
 // integrator steps far past its period.
 TEST(Rodas4, LightlyDampedStiffModeAtRestDoesNotPinTheStep) {
-  class Coupled final : public OdeSystem {
-   public:
-    int dimension() const override { return 4; }
-    void derivatives(double, const Eigen::Ref<const VectorXd>& x,
-                     Eigen::Ref<VectorXd> xdot) override {
-      constexpr double w = 2810.0, z = 0.02, ws = 1.0;
-      // slow oscillator (x0, x1) forces the fast one quasi-statically through its position
-      xdot[0] = x[1];
-      xdot[1] = -ws * ws * x[0];
-      xdot[2] = x[3];
-      xdot[3] = -w * w * (x[2] - x[0]) - 2.0 * z * w * x[3];
-    }
-  } system;
+  test_systems::StiffModeUnderSlowOne system;
   IntegratorOptions o;
   o.rtol = 1e-6;
   o.atol = 1e-8;
