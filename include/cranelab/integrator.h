@@ -43,6 +43,8 @@ enum class ArkodeInterpolant {
 };
 
 struct IntegratorOptions {
+  // Tolerances of the adaptive methods. radau5's error test reads radau5.f's transformed ones,
+  // rtol' = 0.1 rtol^(2/3) and atol' = rtol' atol / rtol (radau5.h).
   double rtol = 1e-8;          // relative tolerance (adaptive methods), (0, 1)
   double atol = 1e-10;         // absolute tolerance (adaptive methods), > 0
   double fixed_step = 1e-3;    // step of the fixed-step RK4 [s], > 0
