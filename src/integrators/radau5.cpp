@@ -159,19 +159,14 @@ void Radau5Integrator::reduced_solve(Scalar s, Vector& block, Vector& reduced,
   // block holds r over the feedback states on entry and x on return.
   const int d = second_order_;
   const int m = static_cast<int>(reduced.size());
+  const Scalar inverse = d > 0 ? Scalar(1) / s : Scalar(0);
   for (int i = 0; i < m; ++i) reduced(i) = block(i + d);
-  if (d > 0) {
-    const Scalar inverse = Scalar(1) / s;
-    for (int j = 0; j < d; ++j) {
-      const Scalar rq = inverse * block(j);
-      for (int i = 0; i < m; ++i) reduced(i) -= coupling_(i, j) * rq;
-    }
+  for (int j = 0; j < d; ++j) {
+    const Scalar rq = inverse * block(j);
+    for (int i = 0; i < m; ++i) reduced(i) -= coupling_(i, j) * rq;
   }
   lu.solve_in_place(reduced);
-  if (d > 0) {
-    const Scalar inverse = Scalar(1) / s;
-    for (int j = 0; j < d; ++j) block(j) = inverse * (block(j) + reduced(j));
-  }
+  for (int j = 0; j < d; ++j) block(j) = inverse * (block(j) + reduced(j));
   for (int i = 0; i < m; ++i) block(i + d) = reduced(i);
 }
 
