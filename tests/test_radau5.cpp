@@ -11,10 +11,12 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "cranelab/integrator.h"
 #include "cranelab/ode_system.h"
+#include "cranelab/scenario.h"
 #include "integrator_test_systems.h"
 #include "radau5_tableau.h"
 
@@ -219,21 +221,24 @@ TEST(Radau5, SolvesTheStiffVanDerPolOscillator) {
       xdot[1] = ((1.0 - x[0] * x[0]) * x[1] - x[0]) / 1e-6;
     }
   } system;
-  IntegratorOptions o;
-  o.rtol = 1e-6;
-  o.atol = 1e-6;
-  auto integrator = make_integrator(IntegratorKind::kRadau5, o);
-  integrator->initialize(system, 0.0, Eigen::Vector2d(2.0, -0.66));
-  const RunResult r = integrate(*integrator, 2.0);
-  ASSERT_EQ(r.status, StepStatus::kOk);
-  std::printf(
-      "[ radau5   ] Van der Pol eps = 1e-6 to t = 2: %ld steps (%ld rejected), %ld "
-      "evaluations, %ld Jacobians; x = (%.10f, %.10f)\n",
-      r.stats.steps, r.stats.rejected_steps, r.stats.rhs_evaluations, r.stats.jacobian_evaluations,
-      r.x[0], r.x[1]);
-  EXPECT_NEAR(r.x[0], 1.7061674375, 1e-5);
-  EXPECT_NEAR(r.x[1], -0.8928100166, 1e-5);
-  EXPECT_LT(r.stats.steps, 1000);
+  for (const bool patient : {false, true}) {
+    IntegratorOptions o;
+    o.rtol = 1e-6;
+    o.atol = 1e-6;
+    o.radau5_patient_newton = patient;
+    auto integrator = make_integrator(IntegratorKind::kRadau5, o);
+    integrator->initialize(system, 0.0, Eigen::Vector2d(2.0, -0.66));
+    const RunResult r = integrate(*integrator, 2.0);
+    ASSERT_EQ(r.status, StepStatus::kOk);
+    std::printf(
+        "[ radau5   ] Van der Pol eps = 1e-6 to t = 2%s: %ld steps (%ld rejected), %ld "
+        "evaluations, %ld Jacobians; x = (%.10f, %.10f)\n",
+        patient ? ", patient Newton" : "", r.stats.steps, r.stats.rejected_steps,
+        r.stats.rhs_evaluations, r.stats.jacobian_evaluations, r.x[0], r.x[1]);
+    EXPECT_NEAR(r.x[0], 1.7061674375, 1e-5) << patient;
+    EXPECT_NEAR(r.x[1], -0.8928100166, 1e-5) << patient;
+    EXPECT_LT(r.stats.steps, 1000) << patient;
+  }
 }
 
 // The cable's case: a lightly damped stiff mode (zeta = 0.02 at 2810 rad/s) driven
@@ -411,6 +416,81 @@ TEST(Radau5, EliminatedSystemsSolveTheCollocationEquationsExactly) {
                 (ends[1] - ends[0]).cwiseAbs().maxCoeff(), scale);
     EXPECT_LT((ends[1] - ends[0]).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + scale)) << "h = " << h;
   }
+}
+
+// The rigid sliding-mode loop of the asmc_payload sweep's nominal crane (Section 4.5's q_a law,
+// K_d = 1e5, its 20 s manoeuvre). The closed loop's fast poles (about -2e4 and -4e3 1/s, against
+// -17 1/s and slower for the motion) leave the first Newton corrections of a long step no smaller
+// than the next, so radau5.f's test, which judges from the second iteration, rejects steps the
+// error test would accept. The patient test takes them, and stays as close to a tight CVODE run.
+TEST(Radau5, PatientNewtonTakesTheSlidingModeLoopsLongSteps) {
+  const std::string base = R"(
+[plant]
+nominal_length = 5.5
+modes = 0
+[initial]
+type = "trajectory_start"
+[trajectory]
+table = [[0, 8, 0, 5, 4, 2], [8, 12, 4, 2, 4, 2], [12, 18, 4, 2, 0, 5], [18, 20, 0, 5, 0, 5]]
+stretch = "none"
+[controller]
+law = "asmc_qa"
+lambda = [16.0, 4.0]
+alpha = 4.0
+kd = [1e5, 1e5]
+gamma = 1.0
+[output]
+interval = 0.05
+[simulation]
+duration = 20.0
+)";
+  const auto run = [&](const std::string& simulation) {
+    return simulate_scenario(parse_scenario(base + simulation, "<asmc_payload nominal crane>"));
+  };
+  const SimulationResult reference = run("integrator = \"cvode\"\nrtol = 1e-10\natol = 1e-12\n");
+  const std::string radau5 = "integrator = \"radau5\"\nrtol = 1e-6\natol = 1e-8\n";
+  const SimulationResult hairer = run(radau5);
+  const SimulationResult patient = run(radau5 + "radau5_patient_newton = true\n");
+  for (const SimulationResult* r : {&reference, &hairer, &patient})
+    ASSERT_EQ(r->status, SimulationStatus::kFinished) << r->reason;
+
+  // The sweep's metrics, relative to the reference's.
+  const auto metric_error = [&](const SimulationResult& r) {
+    const std::vector<std::string> names = {
+        "rms_position_error_x", "rms_position_error_y", "max_position_error_x",
+        "max_position_error_y", "max_abs_theta",        "residual_sway",
+        "peak_abs_f",           "peak_abs_tau",         "effort_f",
+        "effort_tau"};
+    double worst = 0.0;
+    for (const std::string& name : names) {
+      const auto value = [&](const SimulationResult& of) {
+        for (const auto& [key, v] : of.metrics)
+          if (key == name) return v;
+        ADD_FAILURE() << "no metric " << name;
+        return 0.0;
+      };
+      const double ref = value(reference);
+      worst = std::max(worst, std::abs(value(r) - ref) / std::abs(ref));
+    }
+    return worst;
+  };
+  const auto attempts = [](const SimulationResult& r) {
+    return r.stats.steps + r.stats.rejected_steps;
+  };
+  const double hairer_error = metric_error(hairer), patient_error = metric_error(patient);
+  std::printf(
+      "[ radau5   ] sliding-mode sweep run, rtol 1e-6: radau5.f's Newton test %ld steps, %ld "
+      "rejected, %ld evaluations, metrics within %.1e; patient %ld steps, %ld rejected, %ld "
+      "evaluations, within %.1e (of CVODE at rtol 1e-10)\n",
+      hairer.stats.steps, hairer.stats.rejected_steps, hairer.stats.rhs_evaluations, hairer_error,
+      patient.stats.steps, patient.stats.rejected_steps, patient.stats.rhs_evaluations,
+      patient_error);
+  EXPECT_GT(hairer.stats.rejected_steps, attempts(hairer) / 4);
+  EXPECT_LT(patient.stats.rejected_steps, attempts(patient) / 20);
+  EXPECT_LT(patient.stats.steps, 0.7 * hairer.stats.steps);
+  EXPECT_LT(patient.stats.rhs_evaluations, 0.7 * hairer.stats.rhs_evaluations);
+  EXPECT_LT(patient_error, 1e-3);
+  EXPECT_LT((patient.final_state - reference.final_state).cwiseAbs().maxCoeff(), 1e-4);
 }
 
 }  // namespace

@@ -63,6 +63,10 @@ struct IntegratorOptions {
   // they are held to the same rtol and atol, in their own units (J, N^2 s), which from a zero start
   // makes an integral of f^2 or of s' u_bar, not the dynamics, set the step.
   bool quadrature_error_control = false;
+  // "radau5" only: a Newton iteration that judges its contraction from the fourth iteration on,
+  // with the larger of the last two ratios, up to 10 iterations (radau5.h); off, radau5.f's test
+  // from the second, with their geometric mean, up to 7.
+  bool radau5_patient_newton = false;
   ArkodeDirkTable arkode_table = ArkodeDirkTable::kArk436L2SA;  // "arkode_dirk" method
   ArkodeInterpolant arkode_interpolant = ArkodeInterpolant::kHermite;  // "arkode_dirk" dense output
   // "arkode_dirk" only: step at exactly fixed_step with no error control (convergence studies);

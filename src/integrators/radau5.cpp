@@ -15,6 +15,10 @@ namespace tab = radau5_tableau;
 
 constexpr double kEpsilon = std::numeric_limits<double>::epsilon();
 constexpr int kMaxNewton = 7;  // radau5.f's NIT
+// IntegratorOptions::radau5_patient_newton: the iteration's limit, and the first iteration whose
+// contraction is judged.
+constexpr int kPatientMaxNewton = 10;
+constexpr int kPatientFirstJudged = 4;
 constexpr double kSafety = 0.9;
 constexpr double kQuotientMin = 1.0 / 8.0;  // h_new <= 8 h
 constexpr double kQuotientMax = 5.0;        // h_new >= 0.2 h
@@ -39,6 +43,8 @@ Radau5Integrator::Radau5Integrator(const IntegratorOptions& options) : options_(
   rtol_ = 0.1 * std::pow(options_.rtol, 2.0 / 3.0);
   atol_ = rtol_ * (options_.atol / options_.rtol);
   newton_tolerance_ = std::max(10.0 * kEpsilon / rtol_, std::min(0.03, std::sqrt(rtol_)));
+  max_newton_ = options_.radau5_patient_newton ? kPatientMaxNewton : kMaxNewton;
+  first_judged_ = options_.radau5_patient_newton ? kPatientFirstJudged : 2;
 }
 
 void Radau5Integrator::initialize(OdeSystem& system, double t0, const Eigen::VectorXd& x0) {
@@ -248,7 +254,7 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double t_new, double
   // The last node is t_new itself: t_ + h can round past t_stop.
   const double times[3] = {t_ + tab::kC1 * h, t_ + tab::kC2 * h, t_new};
   for (newton_iterations_ = 0;;) {
-    if (newton_iterations_ >= kMaxNewton) return Newton::kFailed;
+    if (newton_iterations_ >= max_newton_) return Newton::kFailed;
     for (int k = 0; k < 3; ++k) {
       stage_ = x_ + z_[k];
       system_->derivatives(times[k], stage_, f_[k]);
@@ -271,18 +277,28 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double t_new, double
     for (int k = 0; k < 3; ++k) sum += (f_[k].array() * inverse_scale_.array()).square().sum();
     const double dyno = std::sqrt(sum / (3.0 * mask_.count));
     if (!std::isfinite(dyno)) return Newton::kNonFinite;
-    if (newton_iterations_ > 1 && newton_iterations_ < kMaxNewton) {
+    if (newton_iterations_ > 1 && newton_iterations_ < max_newton_) {
       const double thq = dyno / dyno_old;
-      theta_ = newton_iterations_ == 2 ? thq : std::sqrt(thq * thq_old);
+      // radau5.f: the geometric mean of the last two ratios. Patient: the larger of them, so that
+      // one sudden drop after a transient does not pass for convergence.
+      theta_ = newton_iterations_ == 2            ? thq
+               : options_.radau5_patient_newton ? std::max(thq, thq_old)
+                                                : std::sqrt(thq * thq_old);
       thq_old = thq;
-      if (!(theta_ < kDivergence)) return Newton::kFailed;
-      faccon_ = theta_ / (1.0 - theta_);
-      const int left = kMaxNewton - 1 - newton_iterations_;
-      const double predicted = faccon_ * dyno * std::pow(theta_, left) / newton_tolerance_;
-      if (predicted >= 1.0) {
-        const double q = std::clamp(predicted, 1e-4, 20.0);
-        h_retry = 0.8 * std::pow(q, -1.0 / (4.0 + left)) * h;
-        return Newton::kSlow;
+      if (newton_iterations_ < first_judged_) {
+        // Patient: the first iterations need not contract yet. No verdict, and no convergence
+        // claimed while theta is that large.
+        faccon_ = theta_ < kDivergence ? theta_ / (1.0 - theta_) : 1.0 / kEpsilon;
+      } else {
+        if (!(theta_ < kDivergence)) return Newton::kFailed;
+        faccon_ = theta_ / (1.0 - theta_);
+        const int left = max_newton_ - 1 - newton_iterations_;
+        const double predicted = faccon_ * dyno * std::pow(theta_, left) / newton_tolerance_;
+        if (predicted >= 1.0) {
+          const double q = std::clamp(predicted, 1e-4, 20.0);
+          h_retry = 0.8 * std::pow(q, -1.0 / (4.0 + left)) * h;
+          return Newton::kSlow;
+        }
       }
     }
     dyno_old = std::max(dyno, kEpsilon);
@@ -373,7 +389,7 @@ StepStatus Radau5Integrator::step(double t_stop) {
       continue;
     }
     const double fac =
-        std::min(kSafety, kSafety * (1 + 2 * kMaxNewton) / (newton_iterations_ + 2 * kMaxNewton));
+        std::min(kSafety, kSafety * (1 + 2 * max_newton_) / (newton_iterations_ + 2 * max_newton_));
     double quotient = std::clamp(std::pow(error, 0.25) / fac, kQuotientMin, kQuotientMax);
     if (error >= 1.0) {
       const double h_next = steps_since_initialize_ == 0 ? kFirstRejectionShrink * h : h / quotient;

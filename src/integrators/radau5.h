@@ -14,6 +14,11 @@
 // step's collocation polynomial, extrapolated, and stops (radau5.f) when theta / (1 - theta) |dW|
 // <= kappa with the observed contraction theta and kappa = max(10 eps / rtol', min(0.03,
 // rtol'^(1/2))); a predicted failure shrinks the step, theta >= 0.99 or 7 iterations halve it.
+// With IntegratorOptions::radau5_patient_newton the first three iterations are not judged,
+// theta is the larger of the last two ratios instead of their geometric mean, and the limit is 10
+// iterations: where the closed loop's fast poles (K_d = 1e5) make the first corrections of a long
+// step no smaller than the last, radau5.f's test rejects steps its error test would accept (the
+// rigid sliding-mode sweep run: 237 of 606 attempts rejected at rtol 1e-6, 5 of 205 patient).
 //
 // The error estimate is radau5.f's: (gamma / h I - J)^-1 (f(x0) + (d1 Z1 + d2 Z2 + d3 Z3) / h), of
 // order 3, filtered once more through E1 when it fails on a first or rejected step (so that it
@@ -119,6 +124,8 @@ class Radau5Integrator final : public Integrator {
   double faccon_ = 1.0;  // the last contraction factor theta / (1 - theta)
   double theta_ = 0.0;   // the last observed contraction
   int newton_iterations_ = 0;
+  int max_newton_ = 7;    // the iteration limit: radau5.f's 7, or 10 when patient
+  int first_judged_ = 2;  // the first iteration whose contraction can fail or shrink the step
   bool rejected_ = false;
   bool has_step_ = false;  // a step since the last (re)start: dense output, extrapolation
   bool start_finite_ = false;
