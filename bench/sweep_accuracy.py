@@ -2,7 +2,7 @@
 """How far a sweep's metrics are from the same sweep run tighter.
 
 Runs a sweep file as it is, and again with its [set.simulation] integrator and tolerances
-replaced by a reference setting (default: CVODE at rtol 1e-9, atol 1e-11), then compares the two
+(and every controller's own `simulation = { ... }` line) replaced by a reference setting (default: CVODE at rtol 1e-9, atol 1e-11), then compares the two
 runs.csv files row by row: runs whose status differs, and per controller the largest and the
 median relative difference of every metric over the runs both finished. Extra settings given
 with --variant (integrator:rtol:atol, with ":patient" for radau5_patient_newton) are run and
@@ -41,8 +41,11 @@ def with_setting(text, source, spec):
     kept = [line for line in text[body_start:body_end].splitlines()
             if line.split("=")[0].strip() not in SIMULATION_KEYS]
     body = "\n".join(kept + lines) + "\n"
-    # The base is relative to the sweep file, which the copy does not sit beside.
     text = text[:body_start] + body + text[body_end:]
+    # A controller's own [simulation] keys (its entry's one-line `simulation = { ... }`) give way
+    # to the setting too.
+    text = re.sub(r"^simulation = \{.*\}\n", "", text, flags=re.MULTILINE)
+    # The base is relative to the sweep file, which the copy does not sit beside.
     return re.sub(r'^base = "([^"]+)"',
                   lambda m: f'base = "{(source.parent / m.group(1)).resolve()}"', text,
                   count=1, flags=re.MULTILINE)

@@ -61,6 +61,10 @@ struct SweepFactor {
 struct SweepController {
   std::string name;       // label in the results
   toml::table table;      // the [controller] table of its runs (base merged unless inherit = false)
+  // [simulation] keys of its runs, merged over the base's (its [[controller]] entry's
+  // `simulation` table): a law that needs a tighter tolerance, or another integrator, than the
+  // others. Empty: the base's.
+  toml::table simulation;
 };
 
 // A parsed sweep: the base scenario with [set] applied and the design filled in, the factors and

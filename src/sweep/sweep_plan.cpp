@@ -81,6 +81,17 @@ void merge_into(toml::table& into, const toml::table& over) {
   }
 }
 
+// The base scenario with a controller's [controller] table and its [simulation] keys.
+toml::table with_controller(const toml::table& base, const SweepController& controller) {
+  toml::table t = base;
+  t.insert_or_assign("controller", controller.table);
+  if (!controller.simulation.empty()) {
+    if (t.get_as<toml::table>("simulation") == nullptr) t.insert("simulation", toml::table{});
+    merge_into(*t.get_as<toml::table>("simulation"), controller.simulation);
+  }
+  return t;
+}
+
 // Split "a.b[2]" into {"a", "b"} and index 2 (-1 when absent).
 struct KeyPath {
   std::vector<std::string> parts;
@@ -521,6 +532,13 @@ SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name
       toml::table own = *ct;
       own.erase("name");
       own.erase("inherit");
+      if (const toml::node* sim = ct->get("simulation")) {
+        if (!sim->is_table())
+          rd.fail(sim, fmt::format("controller[{}].simulation = {}: expected a table of [simulation] keys, "
+                                   "e.g. simulation = {{ rtol = 1e-6 }}", i, render(*sim)));
+        c.simulation = *sim->as_table();
+        own.erase("simulation");
+      }
       merge_into(c.table, own);
       for (const SweepController& other : plan.controllers)
         if (other.name == c.name) rd.fail(nm, fmt::format("controller[{}].name = \"{}\" is given twice", i, c.name));
@@ -546,8 +564,7 @@ SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name
     SweepController& ctl = plan.controllers[c];
     Scenario nominal;
     try {
-      toml::table t = plan.base;
-      t.insert_or_assign("controller", ctl.table);
+      toml::table t = with_controller(plan.base, ctl);
       nominal = scenario_from_table(t, fmt::format("{} (controller \"{}\", nominal crane)", source, ctl.name));
     } catch (const ScenarioError& e) {
       throw SweepError(e.what());
@@ -629,7 +646,10 @@ SweepPlan sweep_from_table(const toml::table& root, std::string_view source_name
   fp << kVersion << '\n' << plan.base << '\n' << plan.design << ' ' << plan.seed << ' ' << plan.samples << '\n';
   for (const SweepFactor& f : plan.factors)
     for (const std::string& k : f.keys()) fp << f.name << '=' << k << ';';
-  for (const SweepController& c : plan.controllers) fp << '\n' << c.name << '\n' << c.table;
+  for (const SweepController& c : plan.controllers) {
+    fp << '\n' << c.name << '\n' << c.table;
+    if (!c.simulation.empty()) fp << "\nsimulation\n" << c.simulation;
+  }
   for (const std::string& m : plan.metrics) fp << m << ',';
   for (const auto& row : plan.values)
     for (double v : row) fp << fmt::format("{},", v);
@@ -650,8 +670,7 @@ SweepPlan load_sweep(const std::filesystem::path& path) {
 
 Scenario scenario_with_values(const SweepPlan& plan, int controller, const std::vector<double>& values,
                               const std::string& label, std::uint64_t noise_sample) {
-  toml::table t = plan.base;
-  t.insert_or_assign("controller", plan.controllers[static_cast<std::size_t>(controller)].table);
+  toml::table t = with_controller(plan.base, plan.controllers[static_cast<std::size_t>(controller)]);
   bool seeds_sensing = false;
   for (std::size_t j = 0; j < plan.factors.size(); ++j) {
     const SweepFactor& f = plan.factors[j];

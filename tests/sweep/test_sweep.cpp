@@ -145,6 +145,41 @@ TEST(SweepPlan, ControllersArePairedOnTheSameCraneAndDesignedOnTheNominalOne) {
   }
 }
 
+TEST(SweepPlan, AControllersSimulationKeysApplyToItsRunsOnly) {
+  // The second law's runs at another tolerance and integrator; the first keeps the base's.
+  const std::string text = small_sweep(3);
+  const std::string marker = "law = \"asmc_rho_a\"\n";
+  const std::string own = text.substr(0, text.find(marker) + marker.size()) +
+                          "simulation = { rtol = 1e-7, integrator = \"radau5\", "
+                          "radau5_patient_newton = true }\n" +
+                          text.substr(text.find(marker) + marker.size());
+  const SweepPlan plan = plan_of(own), same = plan_of(text);
+  EXPECT_NE(plan.fingerprint, same.fingerprint);  // rows of one are not resumed by the other
+  for (int sample = 0; sample < 3; ++sample) {
+    const Scenario qa = sweep_scenario(plan, 2 * sample), rho = sweep_scenario(plan, 2 * sample + 1);
+    const Scenario qa_base = sweep_scenario(same, 2 * sample), rho_base = sweep_scenario(same, 2 * sample + 1);
+    EXPECT_EQ(qa.simulation.integrator, qa_base.simulation.integrator);
+    EXPECT_EQ(qa.simulation.integrator_options.rtol, 1e-5);
+    EXPECT_FALSE(qa.simulation.integrator_options.radau5_patient_newton);
+    EXPECT_EQ(rho.simulation.integrator, IntegratorKind::kRadau5);
+    EXPECT_EQ(rho.simulation.integrator_options.rtol, 1e-7);
+    EXPECT_TRUE(rho.simulation.integrator_options.radau5_patient_newton);
+    // Everything else of the run is the same: the crane, the law, and the base's other keys.
+    EXPECT_EQ(rho.simulation.integrator_options.atol, rho_base.simulation.integrator_options.atol);
+    EXPECT_EQ(rho.simulation.duration, rho_base.simulation.duration);
+    EXPECT_EQ(rho.plant.payload_mass, rho_base.plant.payload_mass);
+    EXPECT_EQ(rho.initial.q, rho_base.initial.q);
+    EXPECT_EQ(rho.controller.law, "asmc_rho_a");
+  }
+  // And the runs are what they say: the same numbers as their scenario simulated directly.
+  const SweepRecord r = run_sweep_item(plan, 1);
+  const SimulationResult direct = simulate_scenario(sweep_scenario(plan, 1));
+  ASSERT_FALSE(r.invalid) << r.reason;
+  EXPECT_EQ(r.final_time, direct.final_time);
+  EXPECT_EQ(direct.stats.steps, simulate_scenario(sweep_scenario(plan, 1)).stats.steps);
+  EXPECT_NE(direct.stats.steps, simulate_scenario(sweep_scenario(same, 1)).stats.steps);
+}
+
 TEST(SweepPlan, AlsoKeysSetTheSameValueAndScaleMultipliesTheBase) {
   const SweepPlan plan = plan_of(R"(base = "asmc_qa_4_5.toml"
 [set.simulation]
@@ -588,6 +623,13 @@ TEST(SweepErrors, BadInputNamesTheKeyTheValueAndWhatIsAllowed) {
                 .find("expected section.key or section.key[index]"),
             std::string::npos);
   EXPECT_NE(message(head + "colour = 1\n").find("unknown key 'design.colour'"), std::string::npos);
+  const std::string sim = message(head + "[[controller]]\nname = \"x\"\nsimulation = 1e-6\n");
+  EXPECT_NE(sim.find("controller[0].simulation = 1e-06: expected a table of [simulation] keys"),
+            std::string::npos) << sim;
+  const std::string sim_key = message(head + "[[controller]]\nname = \"x\"\nsimulation = { rtl = 1e-6 }\n");
+  EXPECT_NE(sim_key.find("unknown key 'simulation.rtl'"), std::string::npos) << sim_key;
+  const std::string sim_value = message(head + "[[controller]]\nname = \"x\"\nsimulation = { rtol = 2.0 }\n");
+  EXPECT_NE(sim_value.find("simulation.rtol = 2"), std::string::npos) << sim_value;
   EXPECT_NE(message("base = \"../rigid_free_swing.toml\"\n[design]\nsamples = 3\n").find("open-loop scenario"),
             std::string::npos);
 }
