@@ -503,7 +503,7 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const
     result.wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     if (closed) result.metrics = compute_metrics(result.series, *controller_, loop_);
-    return result;
+    return std::move(result);  // finish ends the run: no copy of the series
   };
 
   Validity v = probe.check(0.0, x0);
