@@ -444,7 +444,8 @@ std::vector<std::string> Simulator::metric_names() const {
   return names;
 }
 
-SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const {
+SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
+                                std::vector<double>* storage) const {
   const auto wall_start = std::chrono::steady_clock::now();
   const int d = model_.dof();
   const double t_end = options_.duration;
@@ -467,6 +468,10 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0) const
   Sensor sensor(loop_.sensing, loop_.sample_period, d);
   SimulationResult result;
   result.series = make_series_header(model_, controller_, closed ? &loop_ : nullptr);
+  if (storage != nullptr) {
+    storage->clear();
+    result.series.data.swap(*storage);
+  }
   const size_t expected_rows = static_cast<size_t>(t_end / options_.output_interval) + 2;
   result.series.data.reserve(expected_rows * result.series.columns());
 

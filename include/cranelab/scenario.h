@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -83,7 +84,9 @@ void initial_state(const Scenario& scenario, const CraneModel& model, Eigen::Vec
 // The scenario's controller (nullptr for an open-loop scenario). Throws ScenarioError.
 std::unique_ptr<Controller> make_controller(const Scenario& scenario);
 
-// Builds the plant, the initial state and the controller, and runs the scenario.
-SimulationResult simulate_scenario(const Scenario& scenario);
+// Builds the plant, the initial state and the controller, and runs the scenario. series_storage:
+// see Simulator::run's storage.
+SimulationResult simulate_scenario(const Scenario& scenario,
+                                   std::vector<double>* series_storage = nullptr);
 
 }  // namespace cranelab

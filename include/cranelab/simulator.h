@@ -119,7 +119,13 @@ class Simulator {
 
   // Runs from (q0, qdot0) at t = 0. A kHolding input term is resolved to the holding torque of the
   // hanging equilibrium at phi0 = q0(1).
-  SimulationResult run(const Eigen::VectorXd& q0, const Eigen::VectorXd& qdot0) const;
+  // storage (optional): a buffer whose memory the series' rows take over, its contents discarded.
+  // A caller running many simulations hands the rows' memory back afterwards
+  // (storage->swap(result.series.data)), so that one run's rows reuse the last run's allocation
+  // (sweeps; under an allocator that returns large blocks to the system at once, as in Dask's
+  // workers, a fresh allocation per run cost a third of a run).
+  SimulationResult run(const Eigen::VectorXd& q0, const Eigen::VectorXd& qdot0,
+                       std::vector<double>* storage = nullptr) const;
 
   // The names of SimulationResult::metrics a run reports (closed loop; empty for open loop).
   std::vector<std::string> metric_names() const;

@@ -278,6 +278,22 @@ TEST(SweepRun, ARunGivesTheNumbersOfItsScenarioRunDirectly) {
   }
 }
 
+TEST(SweepRun, ARunsRowsReuseTheLastRunsMemoryAndChangeNoNumber) {
+  const SweepPlan plan = plan_of(small_sweep(2));
+  std::vector<double> storage;
+  SimulationResult first = simulate_scenario(sweep_scenario(plan, 0), &storage);
+  EXPECT_EQ(first.series.data, simulate_scenario(sweep_scenario(plan, 0)).series.data);
+  const double* memory = first.series.data.data();
+  storage.swap(first.series.data);
+  // Run 2 (the next sample, the same law, so the same columns) writes into run 0's memory.
+  const SimulationResult second = simulate_scenario(sweep_scenario(plan, 2), &storage);
+  EXPECT_EQ(second.series.data.data(), memory);
+  EXPECT_TRUE(storage.empty());
+  const SimulationResult plain = simulate_scenario(sweep_scenario(plan, 2));
+  EXPECT_EQ(second.series.data, plain.series.data);
+  EXPECT_EQ(second.metrics, plain.metrics);
+}
+
 TEST(SweepRun, AnInvalidSampledCraneIsRecordedWithItsReasonNotDropped) {
   // payload_mass down to -100 kg: the scenario rules reject those samples.
   std::string text = small_sweep(10);
