@@ -19,6 +19,8 @@
 // iterations: where the closed loop's fast poles (K_d = 1e5) make the first corrections of a long
 // step no smaller than the last, radau5.f's test rejects steps its error test would accept (the
 // rigid sliding-mode sweep run: 237 of 606 attempts rejected at rtol 1e-6, 5 of 205 patient).
+// The longer steps it takes are less accurate at the same rtol, and inside a boundary layer of
+// gain 1e7 (asmc_boundary_flexible) its error barely falls with rtol (docs/scenarios.md).
 //
 // The error estimate is radau5.f's: (gamma / h I - J)^-1 (f(x0) + (d1 Z1 + d2 Z2 + d3 Z3) / h), of
 // order 3, filtered once more through E1 when it fails on a first or rejected step (so that it
