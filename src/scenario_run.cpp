@@ -35,7 +35,8 @@ SimulationResult simulate_scenario(const Scenario& scenario, std::vector<double>
   const CraneModel model(scenario.plant);
   Eigen::VectorXd q0, qdot0;
   initial_state(scenario, model, q0, qdot0);
-  if (!scenario.closed_loop()) return Simulator(model, scenario.input, scenario.simulation).run(q0, qdot0, series_storage);
+  if (!scenario.closed_loop())
+    return Simulator(model, scenario.input, scenario.simulation).run(q0, qdot0, series_storage);
   const std::unique_ptr<Controller> controller = make_controller(scenario);
   try {
     const Simulator sim(model, *controller, scenario.loop, scenario.simulation);
