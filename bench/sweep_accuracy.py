@@ -44,8 +44,12 @@ def with_setting(text, source, spec):
     text = text[:body_start] + body + text[body_end:]
     # A controller's own [simulation] keys (its entry's one-line `simulation = { ... }`) give way
     # to the setting too.
-    text = re.sub(r"^simulation = \{.*\}\n", "", text, flags=re.MULTILINE)
-    # The base is relative to the sweep file, which the copy does not sit beside.
+    return re.sub(r"^simulation = \{.*\}\n", "", text, flags=re.MULTILINE)
+
+
+def with_absolute_base(text, source):
+    """The text with its base made absolute: the base is relative to the sweep file, which the
+    copies this script runs do not sit beside."""
     return re.sub(r'^base = "([^"]+)"',
                   lambda m: f'base = "{(source.parent / m.group(1)).resolve()}"', text,
                   count=1, flags=re.MULTILINE)
@@ -99,10 +103,8 @@ def main():
 
         def run(label, spec):
             sweep_file = tmp / f"{label}.toml"
-            sweep_file.write_text(with_setting(text, args.sweep, spec) if spec else
-                                  re.sub(r'^base = "([^"]+)"', lambda m: f'base = "'
-                                         f'{(args.sweep.parent / m.group(1)).resolve()}"',
-                                         text, count=1, flags=re.MULTILINE))
+            given = with_setting(text, args.sweep, spec) if spec else text
+            sweep_file.write_text(with_absolute_base(given, args.sweep))
             return run_sweep(args.cranelab, sweep_file, tmp / label)
 
         reference = run("reference", args.reference)
