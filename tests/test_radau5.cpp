@@ -207,6 +207,95 @@ TEST(Radau5, StepsOverAStiffModeAndStaysOnTheSlowSolution) {
   EXPECT_LT(r.stats.jacobian_evaluations, r.stats.steps);
 }
 
+// x' = -a(t) (x - cos t) - sin t, x = cos t for any a: a stiff decay whose rate a(t) = 1e4 (2 + sin
+// 3t) changes by up to a third within a step. Its Jacobian -a(t) is given exactly, and every
+// request for it is recorded.
+class VaryingStiffDecay final : public OdeSystem {
+ public:
+  int dimension() const override { return 1; }
+  void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
+                   Eigen::Ref<VectorXd> xdot) override {
+    xdot(0) = -rate(t) * (x(0) - std::cos(t)) - std::sin(t);
+  }
+  ColumnRange exact_jacobian_columns() const override { return {0, 1}; }
+  bool jacobian_columns(double t, const Eigen::Ref<const VectorXd>& x,
+                        const Eigen::Ref<const VectorXd>& f,
+                        Eigen::Ref<MatrixXd> columns) override {
+    VectorXd f_there(1);
+    derivatives(t, x, f_there);
+    requests.push_back({t, x(0), f(0) - f_there(0)});
+    columns(0, 0) = -rate(t);
+    return true;
+  }
+  static double rate(double t) { return 1e4 * (2.0 + std::sin(3.0 * t)); }
+  struct Request {
+    double t, x, f_mismatch;  // f_mismatch: the f passed in minus f(t, x)
+  };
+  std::vector<Request> requests;
+};
+
+// J for a step from t_n of size h is taken at the middle node t_n + c2 h, on the last step's
+// collocation polynomial extrapolated there (where the Newton iteration starts), with f at that
+// point; the first step, which has no polynomial, takes it at (t0, x0).
+TEST(Radau5, JacobianIsTakenAtTheMiddleNodeOfTheStep) {
+  VaryingStiffDecay system;
+  IntegratorOptions o;
+  o.rtol = 1e-6;
+  o.atol = 1e-8;
+  auto integrator = make_integrator(IntegratorKind::kRadau5, o);
+  integrator->initialize(system, 0.0, VectorXd::Ones(1));
+  int checked = 0;
+  long rejected = 0;
+  // The last step's dense output (the cubic collocation polynomial) at four nodes, to extrapolate
+  // it independently by Lagrange's formula.
+  double nodes[4] = {}, values[4] = {};
+  const auto extrapolate = [&](double t) {
+    double sum = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      double w = values[i];
+      for (int j = 0; j < 4; ++j)
+        if (j != i) w *= (t - nodes[j]) / (nodes[i] - nodes[j]);
+      sum += w;
+    }
+    return sum;
+  };
+  while (integrator->time() < 5.0) {
+    const std::size_t before = system.requests.size();
+    ASSERT_EQ(integrator->step(5.0), StepStatus::kOk);
+    const double t0 = integrator->previous_time(), h = integrator->time() - t0;
+    const long rejected_now = integrator->stats().rejected_steps;
+    for (std::size_t r = before; r < system.requests.size(); ++r) {
+      const VaryingStiffDecay::Request& q = system.requests[r];
+      EXPECT_EQ(q.f_mismatch, 0.0) << "J's f is not f at J's point, t = " << q.t;
+      if (t0 > 0.0) {
+        EXPECT_NEAR(q.x, extrapolate(q.t), 1e-9 * (1.0 + std::abs(q.x)))
+            << "J's point is not on the last step's polynomial, t = " << q.t;
+      }
+      if (t0 == 0.0) {
+        EXPECT_EQ(q.t, 0.0);
+        EXPECT_EQ(q.x, 1.0);
+      } else if (rejected_now == rejected) {  // one attempt: its h is the step's
+        EXPECT_NEAR(q.t, t0 + tab::kC2 * h, 1e-13) << "step from " << t0;
+        ++checked;
+      } else {  // retried: J of the first attempt, between the step's start and its first end
+        EXPECT_GT(q.t, t0);
+      }
+    }
+    rejected = rejected_now;
+    for (int i = 0; i < 4; ++i) {
+      nodes[i] = t0 + h * i / 3.0;
+      VectorXd x(1);
+      integrator->interpolate(nodes[i], x);
+      values[i] = x(0);
+    }
+  }
+  std::printf(
+      "[ radau5   ] varying stiff decay: %ld steps, %ld Jacobians, %d checked at t + c2 h\n",
+      integrator->stats().steps, integrator->stats().jacobian_evaluations, checked);
+  EXPECT_GT(checked, 10);
+  EXPECT_LT(std::abs(integrator->state()(0) - std::cos(5.0)), 1e-6);
+}
+
 // Van der Pol with eps = 1e-6 (Hairer & Wanner II, §IV.10, the standard radau5 test): relaxation
 // oscillations with layers of width eps; the steps' Newton iterations fail and shrink the step in
 // them. The reference at t = 2 is SciPy's Radau at rtol = atol = 1e-12 (1.7061674375,
@@ -418,13 +507,10 @@ TEST(Radau5, EliminatedSystemsSolveTheCollocationEquationsExactly) {
   }
 }
 
-// The rigid sliding-mode loop of the asmc_payload sweep's nominal crane (Section 4.5's q_a law,
-// K_d = 1e5, its 20 s manoeuvre). The closed loop's fast poles (about -2e4 and -4e3 1/s, against
-// -17 1/s and slower for the motion) leave the first Newton corrections of a long step no smaller
-// than the next, so radau5.f's test, which judges from the second iteration, rejects steps the
-// error test would accept. The patient test takes them, and stays as close to a tight CVODE run.
-TEST(Radau5, PatientNewtonTakesTheSlidingModeLoopsLongSteps) {
-  const std::string base = R"(
+// The rigid sliding-mode loop of the asmc_payload sweep's nominal crane (Section 4.5, K_d = 1e5,
+// its 20 s manoeuvre) under the law of the [controller] lines given, and the simulation lines.
+SimulationResult sweep_nominal_run(const std::string& controller, const std::string& simulation) {
+  const std::string scenario = R"(
 [plant]
 nominal_length = 5.5
 modes = 0
@@ -434,7 +520,7 @@ type = "trajectory_start"
 table = [[0, 8, 0, 5, 4, 2], [8, 12, 4, 2, 4, 2], [12, 18, 4, 2, 0, 5], [18, 20, 0, 5, 0, 5]]
 stretch = "none"
 [controller]
-law = "asmc_qa"
+)" + controller + R"(
 lambda = [16.0, 4.0]
 alpha = 4.0
 kd = [1e5, 1e5]
@@ -443,41 +529,52 @@ gamma = 1.0
 interval = 0.05
 [simulation]
 duration = 20.0
-)";
-  const auto run = [&](const std::string& simulation) {
-    return simulate_scenario(parse_scenario(base + simulation, "<asmc_payload nominal crane>"));
-  };
-  const SimulationResult reference = run("integrator = \"cvode\"\nrtol = 1e-10\natol = 1e-12\n");
+)" + simulation;
+  return simulate_scenario(parse_scenario(scenario, "<asmc_payload nominal crane>"));
+}
+
+// The largest relative difference of the sweep's metrics (or of those named) from the
+// reference's.
+double sweep_metric_error(const SimulationResult& r, const SimulationResult& reference,
+                          std::vector<std::string> names = {}) {
+  if (names.empty()) {
+    names = {"rms_position_error_x", "rms_position_error_y", "max_position_error_x",
+             "max_position_error_y", "max_abs_theta",        "residual_sway",
+             "peak_abs_f",           "peak_abs_tau",         "effort_f",
+             "effort_tau"};
+  }
+  double worst = 0.0;
+  for (const std::string& name : names) {
+    const auto value = [&](const SimulationResult& of) {
+      for (const auto& [key, v] : of.metrics)
+        if (key == name) return v;
+      ADD_FAILURE() << "no metric " << name;
+      return 0.0;
+    };
+    const double ref = value(reference);
+    worst = std::max(worst, std::abs(value(r) - ref) / std::abs(ref));
+  }
+  return worst;
+}
+
+long attempts(const SimulationResult& r) { return r.stats.steps + r.stats.rejected_steps; }
+
+// The closed loop's fast poles (about -2e4 and -4e3 1/s, against -17 1/s and slower for the
+// motion) leave the first Newton corrections of a long step no smaller than the next, so
+// radau5.f's test, which judges from the second iteration, rejects steps the error test would
+// accept. The patient test takes them, and stays as close to a tight CVODE run.
+TEST(Radau5, PatientNewtonTakesTheSlidingModeLoopsLongSteps) {
+  const std::string law = "law = \"asmc_qa\"";
+  const SimulationResult reference =
+      sweep_nominal_run(law, "integrator = \"cvode\"\nrtol = 1e-10\natol = 1e-12\n");
   const std::string radau5 = "integrator = \"radau5\"\nrtol = 1e-6\natol = 1e-8\n";
-  const SimulationResult hairer = run(radau5);
-  const SimulationResult patient = run(radau5 + "radau5_patient_newton = true\n");
+  const SimulationResult hairer = sweep_nominal_run(law, radau5);
+  const SimulationResult patient = sweep_nominal_run(law, radau5 + "radau5_patient_newton = true\n");
   for (const SimulationResult* r : {&reference, &hairer, &patient})
     ASSERT_EQ(r->status, SimulationStatus::kFinished) << r->reason;
 
-  // The sweep's metrics, relative to the reference's.
-  const auto metric_error = [&](const SimulationResult& r) {
-    const std::vector<std::string> names = {
-        "rms_position_error_x", "rms_position_error_y", "max_position_error_x",
-        "max_position_error_y", "max_abs_theta",        "residual_sway",
-        "peak_abs_f",           "peak_abs_tau",         "effort_f",
-        "effort_tau"};
-    double worst = 0.0;
-    for (const std::string& name : names) {
-      const auto value = [&](const SimulationResult& of) {
-        for (const auto& [key, v] : of.metrics)
-          if (key == name) return v;
-        ADD_FAILURE() << "no metric " << name;
-        return 0.0;
-      };
-      const double ref = value(reference);
-      worst = std::max(worst, std::abs(value(r) - ref) / std::abs(ref));
-    }
-    return worst;
-  };
-  const auto attempts = [](const SimulationResult& r) {
-    return r.stats.steps + r.stats.rejected_steps;
-  };
-  const double hairer_error = metric_error(hairer), patient_error = metric_error(patient);
+  const double hairer_error = sweep_metric_error(hairer, reference);
+  const double patient_error = sweep_metric_error(patient, reference);
   std::printf(
       "[ radau5   ] sliding-mode sweep run, rtol 1e-6: radau5.f's Newton test %ld steps, %ld "
       "rejected, %ld evaluations, metrics within %.1e; patient %ld steps, %ld rejected, %ld "
@@ -491,6 +588,37 @@ duration = 20.0
   EXPECT_LT(patient.stats.rhs_evaluations, 0.7 * hairer.stats.rhs_evaluations);
   EXPECT_LT(patient_error, 1e-3);
   EXPECT_LT((patient.final_state - reference.final_state).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+// The boundary layer (4.46) of the same sweep, at its setting (patient, rtol 1e-7): inside the
+// layer the loop's gain is K_d / epsilon = 1e7, and the fast poles move with the sway within a
+// step. With J at the step's start, 43 of 365 attempts were rejected (Newton failures); with J at
+// its middle node, 9 of 301. Its peak |tau|, read at the samples through that gain, is the metric
+// the sweep's accuracy check finds least accurate (docs/sweeps.md: within 1.2e-2 over the sweep).
+TEST(Radau5, JacobianAtTheMiddleNodeKeepsTheBoundaryLayerLoopsSteps) {
+  const std::string law = "law = \"asmc_boundary\"\nepsilon = 0.01";
+  const SimulationResult reference =
+      sweep_nominal_run(law, "integrator = \"cvode\"\nrtol = 1e-10\natol = 1e-12\n");
+  const SimulationResult r = sweep_nominal_run(
+      law, "integrator = \"radau5\"\nrtol = 1e-7\natol = 1e-9\nradau5_patient_newton = true\n");
+  for (const SimulationResult* run : {&reference, &r})
+    ASSERT_EQ(run->status, SimulationStatus::kFinished) << run->reason;
+  const double tau_error = sweep_metric_error(r, reference, {"peak_abs_tau"});
+  const double error = sweep_metric_error(
+      r, reference,
+      {"rms_position_error_x", "rms_position_error_y", "max_position_error_x",
+       "max_position_error_y", "max_abs_theta", "residual_sway", "peak_abs_f", "effort_f",
+       "effort_tau"});
+  std::printf(
+      "[ radau5   ] boundary-layer sweep run, rtol 1e-7, patient: %ld steps, %ld rejected, %ld "
+      "evaluations, %ld Jacobians; peak |tau| within %.1e, the other metrics %.1e (of CVODE at "
+      "rtol 1e-10)\n",
+      r.stats.steps, r.stats.rejected_steps, r.stats.rhs_evaluations,
+      r.stats.jacobian_evaluations, tau_error, error);
+  EXPECT_LT(r.stats.rejected_steps, attempts(r) / 20);
+  EXPECT_LT(r.stats.rhs_evaluations, 5300);
+  EXPECT_LT(tau_error, 1.5e-2);
+  EXPECT_LT(error, 1e-3);
 }
 
 }  // namespace

@@ -109,8 +109,27 @@ void Radau5Integrator::restart(double t, const Eigen::VectorXd& x) {
   rejected_ = false;
 }
 
-void Radau5Integrator::build_jacobian() {
-  stats_.rhs_evaluations += jacobian_.build(*system_, t_, x_, f0_, scratch_);
+double Radau5Integrator::predicted_increment(Eigen::Index i, double cq) const {
+  return cq * (cont_[0](i) +
+               (cq - (tab::kC2 - 1.0)) * (cont_[1](i) + (cq - (tab::kC1 - 1.0)) * cont_[2](i)));
+}
+
+void Radau5Integrator::build_jacobian(double h) {
+  bool built = false;
+  if (has_step_) {
+    // At the middle node, on the last step's polynomial, and f there: one evaluation more.
+    const double cq = tab::kC2 * h / h_last_;
+    for (Eigen::Index i = 0; i < x_.size(); ++i) stage_(i) = x_(i) + predicted_increment(i, cq);
+    const double t_mid = t_ + tab::kC2 * h;
+    system_->derivatives(t_mid, stage_, estimate_);
+    ++stats_.rhs_evaluations;
+    // Where the prediction leaves f's domain (a non-finite rate), J is taken at the start.
+    if (estimate_.allFinite()) {
+      stats_.rhs_evaluations += jacobian_.build(*system_, t_mid, stage_, estimate_, scratch_);
+      built = true;
+    }
+  }
+  if (!built) stats_.rhs_evaluations += jacobian_.build(*system_, t_, x_, f0_, scratch_);
   gather_coupling();
   ++stats_.jacobian_evaluations;
   jacobian_current_ = true;
@@ -228,12 +247,10 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double t_new, double
     // Starting values: the last step's collocation polynomial, extrapolated (radau5.f).
     const double c3q = h / h_last_;
     const double cq[3] = {tab::kC1 * c3q, tab::kC2 * c3q, c3q};
-    const double c1m1 = tab::kC1 - 1.0, c2m1 = tab::kC2 - 1.0;
     for (Eigen::Index i = 0; i < n; ++i) {
-      const double ak1 = cont_[0](i), ak2 = cont_[1](i), ak3 = cont_[2](i);
       double z[3];
       for (int k = 0; k < 3; ++k) {
-        z[k] = cq[k] * (ak1 + (cq[k] - c2m1) * (ak2 + (cq[k] - c1m1) * ak3));
+        z[k] = predicted_increment(i, cq[k]);
         z_[k](i) = z[k];
       }
       for (int k = 0; k < 3; ++k)
@@ -352,19 +369,20 @@ StepStatus Radau5Integrator::step(double t_stop) {
   }
   const double h_floor = options_.min_step * (std::abs(t_) + 1.0);
   h_ = std::max(h_, h_floor);
-  if (!jacobian_current_) build_jacobian();
   inverse_scale_ = mask_.weight / (atol_ + rtol_ * x_.array().abs());
 
-  // A rejection: the next attempt's step, and a fresh Jacobian unless this one is (radau5.f).
+  // A rejection: the next attempt's step, and a fresh Jacobian (for that step) unless this one
+  // was computed for this step (radau5.f).
   const auto retry = [&](double h_retry) {
     const bool collapsed = integrator_checks::reject(h_retry, h_floor, stats_, rejected_, h_);
-    if (!collapsed && !jacobian_fresh_) build_jacobian();
+    if (!jacobian_fresh_) jacobian_current_ = false;
     return collapsed;
   };
   for (;;) {
     if (options_.max_step > 0.0) h_ = std::min(h_, options_.max_step);
     const auto [t_new, landing] = integrator_checks::step_target(t_, h_, t_stop, options_.max_step);
     const double h = t_new - t_;
+    if (!jacobian_current_) build_jacobian(h);
 
     // A step kept at the same size (below) lands within round-off of it: t_ + h_ - t_ != h_.
     const bool factored = std::abs(h - h_factored_) <= kSameStep * h;

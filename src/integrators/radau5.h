@@ -43,8 +43,16 @@
 // Jacobian and factorisations are reused (radau5.f): J is kept for the next step when the last
 // Newton iteration contracted with theta <= 0.01 (radau5.f: 0.001), and then the step size too (and
 // so E1 and E2) when the new one would be within [1, 1.2] times the old. After a rejection J is
-// recomputed at the step's start unless it was just computed there. J is the difference-quotient
-// Jacobian of difference_jacobian.h, with the columns the system gives exactly.
+// recomputed for the retried step unless it was computed for this step already. J is the
+// difference-quotient Jacobian of difference_jacobian.h, with the columns the system gives exactly.
+// Unlike radau5.f, which takes J at the step's start (t0, x0), J for a step of size h is taken at
+// its middle node t0 + c2 h (c2 = 0.64), on the last step's collocation polynomial extrapolated
+// there (the Newton iteration's starting value), at the cost of one evaluation of f there; the
+// first step after (re)initialisation, which has no polynomial, takes it at (t0, x0). Where J
+// changes within a step, one J for all three stages is then at most about half a step off instead
+// of a whole one: on the rigid sliding-mode loops, whose fast poles move with the sway, the Newton
+// iterations fell by 14 % and the boundary layer's rejections from 43 to 9 (docs/performance.md,
+// thirteenth session). The iteration's fixed point, the collocation solution, is the same.
 //
 // Dense output is the collocation polynomial of the last step through x0 and the three stage
 // values, as radau5.f's CONTR5: a continuous extension of the stage order 3 (local error O(h^4)).
@@ -88,7 +96,11 @@ class Radau5Integrator final : public Integrator {
   enum class Newton { kConverged, kSlow, kFailed, kNonFinite };
 
   void restart(double t, const Eigen::VectorXd& x);
-  void build_jacobian();  // J at (t_, x_), f0_ being f(t_, x_)
+  // J for a step of size h from t_: at the middle node t_ + c2 h, on the last step's collocation
+  // polynomial (see above), or at (t_, x_) where there is no last step.
+  void build_jacobian(double h);
+  // Component i of the last step's collocation polynomial at t_ + cq h_last_, minus x_.
+  double predicted_increment(Eigen::Index i, double cq) const;
   bool factor(double h);  // E1 and E2 for h; false if one is singular
   // s I - J over the feedback states, its kinematic rows eliminated (radau5.cpp), into e.
   template <typename Matrix, typename Scalar>
@@ -132,7 +144,7 @@ class Radau5Integrator final : public Integrator {
   bool has_step_ = false;  // a step since the last (re)start: dense output, extrapolation
   bool start_finite_ = false;
   bool jacobian_current_ = false;  // J is to be used for the next step
-  bool jacobian_fresh_ = false;    // J was computed at (t_, x_)
+  bool jacobian_fresh_ = false;    // J was computed for the step from t_
   long steps_since_initialize_ = 0;
 
   DifferenceJacobian jacobian_;
