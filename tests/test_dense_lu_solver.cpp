@@ -235,6 +235,35 @@ TEST(DenseLu, FactorsTheWholeMatrixWhereTheBlockWouldNotBeThePivot) {
   EXPECT_EQ(lu.diagonal_block(), 2);
 }
 
+// A zero pattern the caller knows (radau5: its Jacobian's) gives the factors factor(a) finds by
+// itself; a known block of 0 factors the whole matrix, and a zero d_i still ends the block.
+TEST(DenseLu, AKnownStructuralBlockGivesTheFactorsOfTheScan) {
+  std::mt19937 rng(26);
+  const int m = 4, k = 5;
+  Eigen::MatrixXd a = newton_matrix_with_free_block(m, k, 0.5, rng);
+  EXPECT_EQ(DenseLu::structural_block(a), k);
+  DenseLu scanned(m + k), known(m + k), whole(m + k);
+  ASSERT_EQ(scanned.factor(a), -1);
+  ASSERT_EQ(known.factor(a, k), -1);
+  ASSERT_EQ(whole.factor(a, 0), -1);
+  EXPECT_EQ(known.diagonal_block(), k);
+  EXPECT_EQ(whole.diagonal_block(), 0);
+  EXPECT_EQ(known.packed().topLeftCorner(m, m), scanned.packed().topLeftCorner(m, m));
+  EXPECT_EQ(known.transpositions(), scanned.transpositions());
+  const Eigen::VectorXd rhs = Eigen::VectorXd::Random(m + k);
+  Eigen::VectorXd x_known = rhs, x_scanned = rhs, x_whole = rhs;
+  known.solve_in_place(x_known);
+  scanned.solve_in_place(x_scanned);
+  whole.solve_in_place(x_whole);
+  EXPECT_EQ(x_known, x_scanned);
+  EXPECT_LE((x_whole - x_known).norm(), 1e-12 * x_known.norm());
+  a(m + 1, m + 1) = 0.0;  // a zero d_i: the three below it are left
+  known.factor(a, k);
+  EXPECT_EQ(known.diagonal_block(), 3);
+  a(m + 3, m + 2) = 0.25;  // off the diagonal: only the two states below it are left
+  EXPECT_EQ(DenseLu::structural_block(a), 2);
+}
+
 // A singular Schur complement is a zero pivot in its column, as a full factorisation reports it.
 TEST(DenseLu, ZeroPivotOfTheSchurComplementIsReported) {
   std::mt19937 rng(25);

@@ -92,21 +92,29 @@ void solve_with_factor(const Scalar* d, Eigen::Index n, Eigen::Index ld, const i
 }  // namespace
 
 template <typename Scalar>
-Eigen::Index BasicDenseLu<Scalar>::trailing_diagonal_block(
-    const Eigen::Ref<const Matrix>& a) const {
+Eigen::Index BasicDenseLu<Scalar>::structural_block(const Eigen::Ref<const Matrix>& a) {
   const Eigen::Index n = a.rows();
-  // The largest k whose trailing k x k block is diagonal with nonzero diagonal: grow it by the
-  // row and column j = n - k - 1 while both vanish inside the block.
+  // The largest k whose trailing k x k block is zero off its diagonal: grow it by the row and
+  // column j = n - k - 1 while both vanish inside the block.
   Eigen::Index k = 0;
   while (k < n) {
     const Eigen::Index j = n - k - 1;
-    if (!(magnitude(a(j, j)) != 0.0)) break;
     bool clear = true;
     for (Eigen::Index i = j + 1; i < n && clear; ++i)
       clear = a(i, j) == Scalar(0) && a(j, i) == Scalar(0);
     if (!clear) break;
     ++k;
   }
+  return k;
+}
+
+template <typename Scalar>
+Eigen::Index BasicDenseLu<Scalar>::usable_block(const Eigen::Ref<const Matrix>& a,
+                                                Eigen::Index structural) const {
+  const Eigen::Index n = a.rows();
+  // Its trailing run of nonzero d_i (a zero d_i ends the block above it).
+  Eigen::Index k = 0;
+  while (k < structural && magnitude(a(n - k - 1, n - k - 1)) != 0.0) ++k;
   // A 1 x 1 "block" is any matrix's last entry; two or more need exact zeros, i.e. structure.
   if (k < 2) return 0;
   // Partial pivoting with these states first would pivot on each d_i: |d_i| at least every entry
@@ -122,9 +130,16 @@ Eigen::Index BasicDenseLu<Scalar>::trailing_diagonal_block(
 
 template <typename Scalar>
 Eigen::Index BasicDenseLu<Scalar>::factor(const Eigen::Ref<const Matrix>& a) {
+  return factor(a, structural_block(a));
+}
+
+template <typename Scalar>
+Eigen::Index BasicDenseLu<Scalar>::factor(const Eigen::Ref<const Matrix>& a,
+                                          Eigen::Index structural) {
   assert(a.rows() == lu_.rows() && a.cols() == lu_.cols());
+  assert(structural <= structural_block(a));
   const Eigen::Index n = lu_.rows();
-  k_ = trailing_diagonal_block(a);
+  k_ = usable_block(a, structural);
   if (k_ == 0) {
     lu_ = a;
     return factor_in_place(lu_.data(), n, n, pivots_.data());

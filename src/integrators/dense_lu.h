@@ -20,7 +20,8 @@
 // A_12 D^-1 A_21, of size n - k, is factored with partial pivoting; the same backward stability as
 // pivoting on the whole matrix in that order, at (n - k)^3 instead of n^3 (18 unknowns of a rigid
 // sliding-mode loop: 6). Otherwise the whole matrix is factored. The block is found anew at every
-// factorisation.
+// factorisation, or, where the caller knows the zero pattern (radau5: its Jacobian's), checked on
+// its diagonal only.
 //
 // A pivot that is exactly zero is recorded, as Eigen does, and that column is left unscaled; a
 // solve then divides by it and returns non-finite values. No heap allocation after construction.
@@ -52,6 +53,14 @@ class BasicDenseLu {
 
   // Factors the n x n matrix a. Returns -1, or the (0-based) column of the first zero pivot.
   Eigen::Index factor(const Eigen::Ref<const Matrix>& a);
+  // The same where the caller knows that a's trailing structural x structural block is zero off
+  // its diagonal (at most structural_block(a); the zero pattern of a Jacobian that several
+  // matrices are made from): the scan for the block is skipped, and only its diagonal and the
+  // pivoting condition are checked. factor(a) is factor(a, structural_block(a)).
+  Eigen::Index factor(const Eigen::Ref<const Matrix>& a, Eigen::Index structural);
+
+  // The largest k whose trailing k x k block of a is zero off its diagonal.
+  static Eigen::Index structural_block(const Eigen::Ref<const Matrix>& a);
 
   // b <- A^-1 b with the last factorisation.
   void solve_in_place(Eigen::Ref<Vector> b) const;
@@ -66,7 +75,9 @@ class BasicDenseLu {
   const Eigen::VectorXi& transpositions() const { return pivots_; }
 
  private:
-  Eigen::Index trailing_diagonal_block(const Eigen::Ref<const Matrix>& a) const;
+  // The block factor() eliminates, of at most the structural one: the trailing run of nonzero
+  // d_i, if it has two or more, where pivoting would pivot on them; else 0.
+  Eigen::Index usable_block(const Eigen::Ref<const Matrix>& a, Eigen::Index structural) const;
 
   Matrix lu_;  // the factors, leading dimension n (of the leading m x m corner)
   Eigen::VectorXi pivots_;

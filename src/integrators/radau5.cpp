@@ -166,7 +166,8 @@ bool Radau5Integrator::factor(double h) {
   beta_h_ = tab::kBeta / h;
   reduced_matrix(fac1_, e1_);
   reduced_matrix(std::complex<double>(alpha_h_, beta_h_), e2_);
-  const bool regular = lu1_.factor(e1_) < 0 && lu2_.factor(e2_) < 0;
+  const bool regular =
+      lu1_.factor(e1_, structural_block_) < 0 && lu2_.factor(e2_, structural_block_) < 0;
   h_factored_ = regular ? h : 0.0;
   return regular;
 }
@@ -174,8 +175,20 @@ bool Radau5Integrator::factor(double h) {
 void Radau5Integrator::gather_coupling() {
   const Eigen::MatrixXd& minus_j = jacobian_.minus_jff();
   const int d = second_order_;
+  const int m = static_cast<int>(coupling_.rows());
   for (int j = 0; j < d; ++j)
-    for (int i = 0; i < coupling_.rows(); ++i) coupling_(i, j) = minus_j(i + d, j);
+    for (int i = 0; i < m; ++i) coupling_(i, j) = minus_j(i + d, j);
+  // The trailing block of reduced_matrix(s) that is zero off its diagonal for every s: where
+  // minus_j is, and in the first d columns the coupling too.
+  const auto zero = [&](int i, int j) {
+    return minus_j(i + d, j + d) == 0.0 && (j >= d || coupling_(i, j) == 0.0);
+  };
+  structural_block_ = 0;
+  for (bool clear = true; clear && structural_block_ < m;) {
+    const int j = m - structural_block_ - 1;
+    for (int i = j + 1; i < m && clear; ++i) clear = zero(i, j) && zero(j, i);
+    if (clear) ++structural_block_;
+  }
 }
 
 template <typename Vector, typename Scalar>

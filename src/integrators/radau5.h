@@ -108,7 +108,7 @@ class Radau5Integrator final : public Integrator {
   // block <- (s I - J)^-1 block over the feedback states, by the factors lu of reduced_matrix(s).
   template <typename Vector, typename Scalar>
   void reduced_solve(Scalar s, Vector& block, Vector& reduced, const auto& lu) const;
-  void gather_coupling();  // coupling_ from the last Jacobian
+  void gather_coupling();  // coupling_ and structural_block_ from the last Jacobian
   // The simplified Newton iteration for a step of size h. kSlow sets h_retry, the step it predicts
   // would converge.
   Newton newton(double h, double t_new, double& h_retry);
@@ -153,7 +153,8 @@ class Radau5Integrator final : public Integrator {
   DenseLu lu1_;
   ComplexDenseLu lu2_;
   int second_order_ = 0;      // d kinematic rows eliminated (OdeSystem::second_order_count)
-  Eigen::MatrixXd coupling_;  // [M_vv; M_zv]: -J at the v and z rows and the v columns
+  Eigen::MatrixXd coupling_;  // [M_vq; M_zq]: -J at the v and z rows and the q columns
+  int structural_block_ = 0;  // reduced_matrix's trailing block zero off its diagonal, of this J
   Eigen::VectorXd block_real_, reduced_real_;
   Eigen::VectorXcd block_complex_, reduced_complex_;
 
