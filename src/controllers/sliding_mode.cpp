@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -347,10 +349,36 @@ class SlidingModeController final : public Controller {
     Eigen::Vector2d vel;      // J qdot_a
   };
 
-  Reference reference(double t, const Eigen::Vector3d& qm, const Eigen::Vector3d& qdm) const {
-    const double theta = qm(2), thetadot = qdm(2);
+  // [q_a,d, qdot_a,d, qddot_a,d] at t.
+  struct Desired {
+    Eigen::Vector2d qa, qa_dot, qa_ddot;
+  };
+
+  // The desired state depends on t alone, and a step of an implicit integrator evaluates the law
+  // at a few times again and again (radau5: three nodes per Newton iteration, J's columns at one).
+  // A small cache per thread, keyed by this law's identity (not its address, which a law built
+  // later may reuse) and t, keeps evaluate() safe to call from several threads at once.
+  Desired desired_at(double t) const {
+    struct Entry {
+      std::uint64_t law = 0;  // 0: empty
+      double t = 0.0;
+      Desired d;
+    };
+    constexpr unsigned kEntries = 4;
+    thread_local std::array<Entry, kEntries> cache{};
+    thread_local unsigned next = 0;
+    for (const Entry& e : cache)
+      if (e.law == id_ && e.t == t) return e.d;
     DesiredState d;
     desired_.evaluate(trajectory_.evaluate(t), d);
+    Entry& e = cache[next++ % kEntries];
+    e = {id_, t, {d.qa, d.qa_dot, d.qa_ddot}};
+    return e.d;
+  }
+
+  Reference reference(double t, const Eigen::Vector3d& qm, const Eigen::Vector3d& qdm) const {
+    const double theta = qm(2), thetadot = qdm(2);
+    const Desired d = desired_at(t);
     Reference r;
     r.qt = qm.head<2>() - d.qa;
     r.qtd = qdm.head<2>() - d.qa_dot;
@@ -365,6 +393,12 @@ class SlidingModeController final : public Controller {
     return r;
   }
 
+  static std::uint64_t next_id() {
+    static std::atomic<std::uint64_t> last{0};
+    return ++last;
+  }
+
+  std::uint64_t id_ = next_id();  // desired_at's key: unique among the laws of this process
   SlidingModeConfig config_;
   CraneParams design_;
   QuinticTrajectory trajectory_;

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <limits>
 #include <string>
+#include <thread>
 #include <type_traits>
 
 #include <Eigen/Cholesky>
@@ -850,6 +851,59 @@ TEST(SlidingModeLaw, AdaptationIsMinusGammaRegressorTransposeS) {
             << (gamma == &full ? "full" : "diagonal") << " Gamma, trial " << trial;
       }
     }
+  }
+}
+
+// The law keeps the desired state of its last few times in a per-thread cache. Laws on cranes of
+// other cable lengths (so other phi_d) evaluated in turn at the same times, more times than the
+// cache holds, a law built where a destroyed one was, and two threads evaluating one law at once:
+// every output is a fresh law's, to the bit.
+TEST(SlidingModeLaw, DesiredStateCacheNeverMixesLawsOrThreads) {
+  std::mt19937 rng(kSeed + 11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const auto crane = [](double length) {
+    CraneParams p = section_3_4_rigid();
+    p.nominal_length = length;
+    return p;
+  };
+  const double lengths[3] = {5.5, 6.0, 7.0};
+  std::vector<State> states;
+  for (int i = 0; i < 6; ++i) states.push_back(random_state(rng));
+  AdaptiveVector z;
+  for (int k = 0; k < 12; ++k) z(k) = 100.0 * u(rng);
+  // What a law that has seen nothing else gives: one fresh law per evaluation, on a thread of its
+  // own (so with an empty cache).
+  const auto fresh = [&](double length, const State& x) {
+    Vector2d u;
+    std::thread([&] { u = run(*make(thesis_config(), crane(length)), x, z).u; }).join();
+    return u;
+  };
+  std::vector<std::unique_ptr<Controller>> laws;
+  for (const double l : lengths) laws.push_back(make(thesis_config(), crane(l)));
+  for (int pass = 0; pass < 3; ++pass)
+    for (const State& x : states)
+      for (int i = 0; i < 3; ++i)
+        EXPECT_EQ(run(*laws[i], x, z).u, fresh(lengths[i], x)) << "L = " << lengths[i];
+  // A law in the place of a destroyed one, at the times that one has just been evaluated at.
+  for (const State& x : states) run(*laws[0], x, z);
+  laws[0].reset();
+  laws[0] = make(thesis_config(), crane(6.5));
+  for (const State& x : states) EXPECT_EQ(run(*laws[0], x, z).u, fresh(6.5, x));
+  // Two threads, one law, interleaved times.
+  std::vector<Vector2d> serial;
+  for (const State& x : states) serial.push_back(fresh(lengths[1], x));
+  const auto worker = [&](int offset, std::vector<Vector2d>& out) {
+    for (int rep = 0; rep < 200; ++rep)
+      for (std::size_t k = 0; k < states.size(); ++k)
+        out[(k + offset) % states.size()] = run(*laws[1], states[(k + offset) % states.size()], z).u;
+  };
+  std::vector<Vector2d> a(states.size()), b(states.size());
+  std::thread ta(worker, 0, std::ref(a)), tb(worker, 3, std::ref(b));
+  ta.join();
+  tb.join();
+  for (std::size_t k = 0; k < states.size(); ++k) {
+    EXPECT_EQ(a[k], serial[k]);
+    EXPECT_EQ(b[k], serial[k]);
   }
 }
 
