@@ -148,12 +148,18 @@ class CraneOde final : public OdeSystem {
       model_.forward_dynamics(q, qd, probe, qddot_scratch_, ws_);
       g_.col(j) = (qddot_scratch_ - f.segment(d, d)) / delta;
     }
-    columns.setZero();
-    columns.middleRows(d, d) = g_.lazyProduct(du_dz_);  // no GEMM workspace
-    columns.row(2 * d) = qd(0) * du_dz_.row(0) + qd(1) * du_dz_.row(1);
+    // Column by column (at these sizes Eigen's expression set-up would cost more than the
+    // arithmetic): the qddot rows G du/dz, W_in's, f^2's and tau^2's; every other row 0.
     const int k = 2 * d + 2 + source_.controller_states();
-    columns.row(k + 1) = 2.0 * u(0) * du_dz_.row(0);
-    columns.row(k + 2) = 2.0 * u(1) * du_dz_.row(1);
+    for (Eigen::Index c = 0; c < columns.cols(); ++c) {
+      double* col = columns.col(c).data();
+      std::fill(col, col + columns.rows(), 0.0);
+      const double du0 = du_dz_(0, c), du1 = du_dz_(1, c);
+      for (int i = 0; i < d; ++i) col[d + i] = g_(i, 0) * du0 + g_(i, 1) * du1;
+      col[2 * d] = qd(0) * du0 + qd(1) * du1;
+      col[k + 1] = 2.0 * u(0) * du0;
+      col[k + 2] = 2.0 * u(1) * du1;
+    }
     return true;
   }
 

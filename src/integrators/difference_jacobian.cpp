@@ -15,11 +15,17 @@ void DifferenceJacobian::initialize(const OdeSystem& system, int n) {
   quadrature_.clear();
   for (int i = 0; i < n; ++i) (system.is_quadrature(i) ? quadrature_ : feedback_).push_back(i);
   const int nf = feedback_count();
+  runs_.clear();
+  for (int a = 0; a < nf; ++a) {
+    if (runs_.empty() || feedback_[a] != runs_.back().state + runs_.back().length)
+      runs_.push_back({a, feedback_[a], 0});
+    ++runs_.back().length;
+  }
   jacobian_.setZero(n, nf);
   // The exact columns as feedback columns c (feedback_ is ascending): a contiguous run.
   const OdeSystem::ColumnRange range = system.exact_jacobian_columns();
   exact_first_ = 0;
-  exact_.resize(n, 0);
+  exact_count_ = 0;
   if (range.count > 0) {
     const auto first = std::find(feedback_.begin(), feedback_.end(), range.first);
     const auto c = static_cast<int>(first - feedback_.begin());
@@ -27,7 +33,7 @@ void DifferenceJacobian::initialize(const OdeSystem& system, int n) {
                             feedback_[c + range.count - 1] == range.first + range.count - 1;
     if (contiguous) {
       exact_first_ = c;
-      exact_.setZero(n, range.count);
+      exact_count_ = range.count;
     }
   }
   minus_jff_.setZero(nf, nf);
@@ -36,9 +42,10 @@ void DifferenceJacobian::initialize(const OdeSystem& system, int n) {
 
 long DifferenceJacobian::build(OdeSystem& system, double t, Eigen::VectorXd& x,
                                const Eigen::VectorXd& f, Eigen::VectorXd& scratch) {
-  const int n_exact = static_cast<int>(exact_.cols());
-  const bool exact = n_exact > 0 && system.jacobian_columns(t, x, f, exact_);
-  if (exact) jacobian_.middleCols(exact_first_, n_exact) = exact_;
+  // Where the system declines, the columns it may have written are differenced over below.
+  const int n_exact = exact_count_;
+  const bool exact =
+      n_exact > 0 && system.jacobian_columns(t, x, f, jacobian_.middleCols(exact_first_, n_exact));
   long differenced = 0;
   const int nf = feedback_count();
   for (int c = 0; c < nf; ++c) {
@@ -52,8 +59,12 @@ long DifferenceJacobian::build(OdeSystem& system, double t, Eigen::VectorXd& x,
     x(j) = saved;
     jacobian_.col(c) = (scratch - f) / delta;
   }
-  for (int b = 0; b < nf; ++b)
-    for (int a = 0; a < nf; ++a) minus_jff_(a, b) = -jacobian_(feedback_[a], b);
+  for (int b = 0; b < nf; ++b) {
+    const double* column = jacobian_.col(b).data();
+    double* out = minus_jff_.col(b).data();
+    for (const Run& r : runs_)
+      for (int i = 0; i < r.length; ++i) out[r.first + i] = -column[r.state + i];
+  }
   for (int q = 0; q < quadrature_count(); ++q) jqf_.row(q) = jacobian_.row(quadrature_[q]);
   return differenced;
 }

@@ -32,7 +32,15 @@ class DifferenceJacobian {
   // The increment for a state (or time) of value v.
   static double increment(double v);
 
+  // A run of consecutive states among the feedback states: feedback positions first .. first +
+  // length - 1 are the states state .. state + length - 1.
+  struct Run {
+    int first, state, length;
+  };
+
   int feedback_count() const { return static_cast<int>(feedback_.size()); }
+  // feedback() as runs, in order (the crane's closed loop: two, around the energy integrals).
+  const std::vector<Run>& feedback_runs() const { return runs_; }
   int quadrature_count() const { return static_cast<int>(quadrature_.size()); }
   const std::vector<int>& feedback() const { return feedback_; }      // ascending
   const std::vector<int>& quadrature() const { return quadrature_; }  // ascending
@@ -43,12 +51,13 @@ class DifferenceJacobian {
 
  private:
   std::vector<int> feedback_;
+  std::vector<Run> runs_;
   std::vector<int> quadrature_;
   Eigen::MatrixXd jacobian_;  // n x n_feedback: df/dx at the feedback columns
   // Columns the system gives exactly: feedback columns exact_first_ .. exact_first_ +
-  // exact_.cols() - 1 of jacobian_, not differenced when given.
+  // exact_count_ - 1 of jacobian_, written there by the system and not differenced when given.
   int exact_first_ = 0;
-  Eigen::MatrixXd exact_;
+  int exact_count_ = 0;
   Eigen::MatrixXd minus_jff_;
   RowMajorMatrix jqf_;
 };
