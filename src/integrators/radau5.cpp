@@ -76,7 +76,6 @@ void Radau5Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
   lu2_ = ComplexDenseLu(m);
   coupling_.setZero(m, second_order_);
   block_real_.setZero(nf);
-  block_complex_.setZero(nf);
   reduced_real_.setZero(m);
   reduced_complex_.setZero(m);
   mask_ = integrator_checks::error_mask(system, n, options_);
@@ -191,30 +190,38 @@ void Radau5Integrator::gather_coupling() {
   }
 }
 
-template <typename Vector, typename Scalar>
-void Radau5Integrator::reduced_solve(Scalar s, Vector& block, Vector& reduced,
-                                     const auto& lu) const {
-  // block holds r over the feedback states on entry and x on return.
+template <typename Vector, typename Scalar, typename Load, typename Store>
+void Radau5Integrator::reduced_solve(Scalar s, Vector& reduced, const auto& lu, Load load,
+                                     Store store) const {
+  // load(i) is r at state i; store(i, x_i) writes the solution there. The feedback states are
+  // visited by runs; the d kinematic rows, when eliminated, are states 0 .. d - 1 (initialize()).
   const int d = second_order_;
+  const std::vector<DifferenceJacobian::Run>& runs = jacobian_.feedback_runs();
+  const auto each_reduced = [&](auto&& f) {  // f(reduced index, state) for positions >= d
+    for (const DifferenceJacobian::Run& run : runs)
+      for (int e = std::max(0, d - run.first); e < run.length; ++e)
+        f(run.first + e - d, run.state + e);
+  };
+  each_reduced([&](int i, int state) { reduced(i) = load(state); });
   const int m = static_cast<int>(reduced.size());
   const Scalar inverse = d > 0 ? Scalar(1) / s : Scalar(0);
-  for (int i = 0; i < m; ++i) reduced(i) = block(i + d);
   for (int j = 0; j < d; ++j) {
-    const Scalar rq = inverse * block(j);
+    const Scalar rq = inverse * load(j);
     for (int i = 0; i < m; ++i) reduced(i) -= coupling_(i, j) * rq;
   }
   lu.solve_in_place(reduced);
-  for (int j = 0; j < d; ++j) block(j) = inverse * (block(j) + reduced(j));
-  for (int i = 0; i < m; ++i) block(i + d) = reduced(i);
+  for (int j = 0; j < d; ++j) store(j, inverse * (load(j) + reduced(j)));
+  each_reduced([&](int i, int state) { store(state, reduced(i)); });
 }
 
 void Radau5Integrator::solve_real(Eigen::VectorXd& r, bool couple_quadratures) {
-  const std::vector<int>& feedback = jacobian_.feedback();
-  const int nf = jacobian_.feedback_count();
-  for (int a = 0; a < nf; ++a) block_real_(a) = r(feedback[a]);
-  reduced_solve(fac1_, block_real_, reduced_real_, lu1_);
-  for (int a = 0; a < nf; ++a) r(feedback[a]) = block_real_(a);
+  reduced_solve(
+      fac1_, reduced_real_, lu1_, [&](int i) { return r(i); }, [&](int i, double v) { r(i) = v; });
   // Quadrature rows: fac1 k_q - J_qF k_F = r_q (without J_qF: k_q = r_q / fac1).
+  if (couple_quadratures) {
+    const std::vector<int>& feedback = jacobian_.feedback();
+    for (int a = 0; a < jacobian_.feedback_count(); ++a) block_real_(a) = r(feedback[a]);
+  }
   for (int q = 0; q < jacobian_.quadrature_count(); ++q) {
     const int i = jacobian_.quadrature()[q];
     const double coupling = couple_quadratures ? jacobian_.jqf().row(q).dot(block_real_) : 0.0;
@@ -224,16 +231,17 @@ void Radau5Integrator::solve_real(Eigen::VectorXd& r, bool couple_quadratures) {
 
 void Radau5Integrator::solve_complex(Eigen::VectorXd& re, Eigen::VectorXd& im,
                                      bool couple_quadratures) {
-  const std::vector<int>& feedback = jacobian_.feedback();
-  const int nf = jacobian_.feedback_count();
-  for (int a = 0; a < nf; ++a) block_complex_(a) = {re(feedback[a]), im(feedback[a])};
-  reduced_solve(std::complex<double>(alpha_h_, beta_h_), block_complex_, reduced_complex_, lu2_);
-  for (int a = 0; a < nf; ++a) {
-    re(feedback[a]) = block_complex_(a).real();
-    im(feedback[a]) = block_complex_(a).imag();
-  }
+  reduced_solve(
+      std::complex<double>(alpha_h_, beta_h_), reduced_complex_, lu2_,
+      [&](int i) { return std::complex<double>(re(i), im(i)); },
+      [&](int i, std::complex<double> v) {
+        re(i) = v.real();
+        im(i) = v.imag();
+      });
   // Quadrature rows: (alpha + i beta) / h k_q - J_qF k_F = r_q (without J_qF: k_q = r_q / ((alpha
   // + i beta) / h)), divided out in real arithmetic.
+  const std::vector<int>& feedback = jacobian_.feedback();
+  const int nf = jacobian_.feedback_count();
   const double norm = alpha_h_ * alpha_h_ + beta_h_ * beta_h_;
   for (int q = 0; q < jacobian_.quadrature_count(); ++q) {
     const int i = jacobian_.quadrature()[q];
@@ -241,8 +249,8 @@ void Radau5Integrator::solve_complex(Eigen::VectorXd& re, Eigen::VectorXd& im,
     if (couple_quadratures) {
       const auto row = jacobian_.jqf().row(q);
       for (int c = 0; c < nf; ++c) {
-        a += row(c) * block_complex_(c).real();
-        b += row(c) * block_complex_(c).imag();
+        a += row(c) * re(feedback[c]);
+        b += row(c) * im(feedback[c]);
       }
     }
     re(i) = (a * alpha_h_ + b * beta_h_) / norm;

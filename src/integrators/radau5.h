@@ -105,9 +105,10 @@ class Radau5Integrator final : public Integrator {
   // s I - J over the feedback states, its kinematic rows eliminated (radau5.cpp), into e.
   template <typename Matrix, typename Scalar>
   void reduced_matrix(Scalar s, Matrix& e) const;
-  // block <- (s I - J)^-1 block over the feedback states, by the factors lu of reduced_matrix(s).
-  template <typename Vector, typename Scalar>
-  void reduced_solve(Scalar s, Vector& block, Vector& reduced, const auto& lu) const;
+  // x = (s I - J)^-1 r over the feedback states, by the factors lu of reduced_matrix(s): r read
+  // by load(state), x written by store(state, value); reduced is scratch.
+  template <typename Vector, typename Scalar, typename Load, typename Store>
+  void reduced_solve(Scalar s, Vector& reduced, const auto& lu, Load load, Store store) const;
   void gather_coupling();  // coupling_ and structural_block_ from the last Jacobian
   // The simplified Newton iteration for a step of size h. kSlow sets h_retry, the step it predicts
   // would converge.
@@ -152,11 +153,12 @@ class Radau5Integrator final : public Integrator {
   Eigen::MatrixXcd e2_;
   DenseLu lu1_;
   ComplexDenseLu lu2_;
-  int second_order_ = 0;      // d kinematic rows eliminated (OdeSystem::second_order_count)
-  Eigen::MatrixXd coupling_;  // [M_vq; M_zq]: -J at the v and z rows and the q columns
-  int structural_block_ = 0;  // reduced_matrix's trailing block zero off its diagonal, of this J
-  Eigen::VectorXd block_real_, reduced_real_;
-  Eigen::VectorXcd block_complex_, reduced_complex_;
+  int second_order_ = 0;        // d kinematic rows eliminated (OdeSystem::second_order_count)
+  Eigen::MatrixXd coupling_;    // [M_vq; M_zq]: -J at the v and z rows and the q columns
+  int structural_block_ = 0;    // reduced_matrix's trailing block zero off its diagonal, of this J
+  Eigen::VectorXd block_real_;  // the feedback states' solution, for J_qF's dot products
+  Eigen::VectorXd reduced_real_;
+  Eigen::VectorXcd reduced_complex_;
 
   Eigen::VectorXd x_, f0_, stage_, scratch_, estimate_, inverse_scale_;
   Eigen::VectorXd z_[3];     // stage increments X_i - x0
