@@ -21,6 +21,13 @@ inline Complex reciprocal(Complex a) {
   const double m = a.real() * a.real() + a.imag() * a.imag();
   return {a.real() / m, -a.imag() / m};
 }
+// sum_i a_i b_i, in that order.
+template <typename Scalar>
+inline Scalar dot(const Scalar* a, const Scalar* b, Eigen::Index k) {
+  Scalar sum(0);
+  for (Eigen::Index i = 0; i < k; ++i) sum += mul(a[i], b[i]);
+  return sum;
+}
 // What pivoting compares: |a|, or for complex a the squared modulus, which orders as the modulus.
 inline double magnitude(double a) { return std::abs(a); }
 inline double magnitude(Complex a) { return a.real() * a.real() + a.imag() * a.imag(); }
@@ -147,19 +154,16 @@ Eigen::Index BasicDenseLu<Scalar>::factor(const Eigen::Ref<const Matrix>& a,
   const Eigen::Index m = n - k_, k = k_;
   for (Eigen::Index i = 0; i < k; ++i) d_inverse_[i] = reciprocal(a(m + i, m + i));
   for (Eigen::Index i = 0; i < k; ++i)
-    for (Eigen::Index r = 0; r < m; ++r) a12_[i * m + r] = a(r, m + i);
+    for (Eigen::Index r = 0; r < m; ++r) a12_[r * k + i] = a(r, m + i);
   for (Eigen::Index j = 0; j < m; ++j)
     for (Eigen::Index i = 0; i < k; ++i) c_[j * k + i] = mul(a(m + i, j), d_inverse_[i]);
-  // S = A_11 - A_12 D^-1 A_21 in the leading m x m corner of lu_.
+  // S = A_11 - A_12 D^-1 A_21 in the leading m x m corner of lu_: each entry one dot product of
+  // length k (m is the small side: 3 unknowns of a rigid sliding-mode loop against 12).
   Scalar* s = lu_.data();
   for (Eigen::Index j = 0; j < m; ++j) {
     Scalar* sj = s + j * n;
-    for (Eigen::Index r = 0; r < m; ++r) sj[r] = a(r, j);
-    for (Eigen::Index i = 0; i < k; ++i) {
-      const Scalar cij = c_[j * k + i];
-      const Scalar* a12i = a12_.data() + i * m;
-      for (Eigen::Index r = 0; r < m; ++r) sj[r] -= mul(a12i[r], cij);
-    }
+    const Scalar* cj = c_.data() + j * k;
+    for (Eigen::Index r = 0; r < m; ++r) sj[r] = a(r, j) - dot(a12_.data() + r * k, cj, k);
   }
   for (Eigen::Index i = 0; i < k; ++i) pivots_(m + i) = static_cast<int>(m + i);
   return factor_in_place(s, m, n, pivots_.data());
@@ -177,12 +181,9 @@ void BasicDenseLu<Scalar>::solve_in_place(Eigen::Ref<Vector> b) const {
   const Eigen::Index m = n - k_, k = k_;
   Scalar* t = x + m;  // b_2, then D^-1 b_2, then x_2
   for (Eigen::Index i = 0; i < k; ++i) t[i] = mul(t[i], d_inverse_[i]);
-  for (Eigen::Index i = 0; i < k; ++i) {  // b_1 - A_12 D^-1 b_2
-    const Scalar ti = t[i];
-    const Scalar* a12i = a12_.data() + i * m;
-    for (Eigen::Index r = 0; r < m; ++r) x[r] -= mul(a12i[r], ti);
-  }
-  solve_with_factor(lu_.data(), m, n, pivots_.data(), x);  // x_1 = S^-1 (...)
+  // b_1 - A_12 t, then x_1 = S^-1 (...).
+  for (Eigen::Index r = 0; r < m; ++r) x[r] -= dot(a12_.data() + r * k, t, k);
+  solve_with_factor(lu_.data(), m, n, pivots_.data(), x);
   for (Eigen::Index j = 0; j < m; ++j) {                   // x_2 = D^-1 b_2 - D^-1 A_21 x_1
     const Scalar xj = x[j];
     const Scalar* cj = c_.data() + j * k;

@@ -82,7 +82,7 @@ class BasicDenseLu {
   Matrix lu_;  // the factors, leading dimension n (of the leading m x m corner)
   Eigen::VectorXi pivots_;
   Eigen::Index k_ = 0;         // the eliminated diagonal block's size; m = n - k_
-  Vector a12_;        // A_12, m x k column-major (leading dimension m)
+  Vector a12_;        // A_12, m x k row-major (leading dimension k)
   Vector c_;          // D^-1 A_21, k x m column-major (leading dimension k)
   Vector d_inverse_;  // 1 / d_i
 };
