@@ -184,7 +184,7 @@ void BasicDenseLu<Scalar>::solve_in_place(Eigen::Ref<Vector> b) const {
   // b_1 - A_12 t, then x_1 = S^-1 (...).
   for (Eigen::Index r = 0; r < m; ++r) x[r] -= dot(a12_.data() + r * k, t, k);
   solve_with_factor(lu_.data(), m, n, pivots_.data(), x);
-  for (Eigen::Index j = 0; j < m; ++j) {                   // x_2 = D^-1 b_2 - D^-1 A_21 x_1
+  for (Eigen::Index j = 0; j < m; ++j) {  // x_2 = D^-1 b_2 - D^-1 A_21 x_1
     const Scalar xj = x[j];
     const Scalar* cj = c_.data() + j * k;
     for (Eigen::Index i = 0; i < k; ++i) t[i] -= mul(cj[i], xj);
