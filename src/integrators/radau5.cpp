@@ -72,6 +72,7 @@ void Radau5Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
   const int m = nf - second_order_;
   e1_.setZero(m, m);
   e2_.setZero(m, m);
+  clean_block_ = m;
   lu1_ = DenseLu(m);
   lu2_ = ComplexDenseLu(m);
   coupling_.setZero(m, second_order_);
@@ -145,12 +146,18 @@ void Radau5Integrator::build_jacobian(double h) {
 // adaptive parameters). With d = 0 it is s I - J itself. (Solving for x_q instead and recovering
 // x_v = s x_q - r_q would lose accuracy like 1 / h.)
 template <typename Matrix, typename Scalar>
-void Radau5Integrator::reduced_matrix(Scalar s, Matrix& e) const {
+void Radau5Integrator::reduced_matrix(Scalar s, Matrix& e, int skip) const {
   const Eigen::MatrixXd& minus_j = jacobian_.minus_jff();
   const int d = second_order_;
   const int m = static_cast<int>(e.rows());
-  for (int j = 0; j < m; ++j)
-    for (int i = 0; i < m; ++i) e(i, j) = minus_j(i + d, j + d);
+  const int first = m - skip;  // e's trailing skip x skip block holds zeros off its diagonal
+  for (int j = 0; j < m; ++j) {
+    auto* column = e.col(j).data();
+    const double* source = minus_j.col(j + d).data() + d;
+    const int rows = j < first ? m : first;
+    for (int i = 0; i < rows; ++i) column[i] = source[i];
+    if (j >= first) column[j] = source[j];
+  }
   if (d > 0) {
     const Scalar inverse = Scalar(1) / s;
     for (int j = 0; j < d; ++j)
@@ -163,8 +170,12 @@ bool Radau5Integrator::factor(double h) {
   fac1_ = tab::kGamma / h;
   alpha_h_ = tab::kAlpha / h;
   beta_h_ = tab::kBeta / h;
-  reduced_matrix(fac1_, e1_);
-  reduced_matrix(std::complex<double>(alpha_h_, beta_h_), e2_);
+  // Where this J's structural block is inside the one e1 and e2 hold zeros in already, those
+  // zeros are not written again.
+  const int skip = std::min(structural_block_, clean_block_);
+  reduced_matrix(fac1_, e1_, skip);
+  reduced_matrix(std::complex<double>(alpha_h_, beta_h_), e2_, skip);
+  clean_block_ = structural_block_;
   const bool regular =
       lu1_.factor(e1_, structural_block_) < 0 && lu2_.factor(e2_, structural_block_) < 0;
   h_factored_ = regular ? h : 0.0;

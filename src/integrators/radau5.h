@@ -102,9 +102,10 @@ class Radau5Integrator final : public Integrator {
   // Component i of the last step's collocation polynomial at t_ + cq h_last_, minus x_.
   double predicted_increment(Eigen::Index i, double cq) const;
   bool factor(double h);  // E1 and E2 for h; false if one is singular
-  // s I - J over the feedback states, its kinematic rows eliminated (radau5.cpp), into e.
+  // s I - J over the feedback states, its kinematic rows eliminated (radau5.cpp), into e, whose
+  // trailing skip x skip block (at most structural_block_) holds zeros off its diagonal already.
   template <typename Matrix, typename Scalar>
-  void reduced_matrix(Scalar s, Matrix& e) const;
+  void reduced_matrix(Scalar s, Matrix& e, int skip) const;
   // x = (s I - J)^-1 r over the feedback states, by the factors lu of reduced_matrix(s): r read
   // by load(state), x written by store(state, value); reduced is scratch.
   template <typename Vector, typename Scalar, typename Load, typename Store>
@@ -156,6 +157,7 @@ class Radau5Integrator final : public Integrator {
   int second_order_ = 0;        // d kinematic rows eliminated (OdeSystem::second_order_count)
   Eigen::MatrixXd coupling_;    // [M_vq; M_zq]: -J at the v and z rows and the q columns
   int structural_block_ = 0;    // reduced_matrix's trailing block zero off its diagonal, of this J
+  int clean_block_ = 0;         // the trailing block e1_ and e2_ hold zeros in off the diagonal
   Eigen::VectorXd block_real_;  // the feedback states' solution, for J_qF's dot products
   Eigen::VectorXd reduced_real_;
   Eigen::VectorXcd reduced_complex_;
