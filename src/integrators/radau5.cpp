@@ -37,6 +37,67 @@ constexpr double kFirstRejectionShrink = 0.1;
 // The error estimate is of order 3 (local error h^4): the first step's guess is made for that.
 constexpr int kEstimateOrder = 4;
 
+// The last step's collocation polynomial minus x0 at t0 + cq h_last, from its coefficients a
+// (radau5.f's CONT).
+inline double extrapolated(double cq, double a1, double a2, double a3) {
+  return cq * (a1 + (cq - (tab::kC2 - 1.0)) * (a2 + (cq - (tab::kC1 - 1.0)) * a3));
+}
+
+// The Newton iteration's vector work, as free functions of restrict-qualified arrays: through the
+// members, the six (nine) arrays would need more run-time overlap checks than GCC versions a loop
+// for, and the loops would stay scalar.
+
+// The starting values Z at the nodes cq (in units of h_last) from the polynomial's coefficients
+// a, and W = T^-1 Z.
+void extrapolate_stages(Eigen::Index n, const double (&cq)[3], const double* __restrict a1,
+                        const double* __restrict a2, const double* __restrict a3,
+                        double* __restrict z1, double* __restrict z2, double* __restrict z3,
+                        double* __restrict w1, double* __restrict w2, double* __restrict w3) {
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double y1 = extrapolated(cq[0], a1[i], a2[i], a3[i]);
+    const double y2 = extrapolated(cq[1], a1[i], a2[i], a3[i]);
+    const double y3 = extrapolated(cq[2], a1[i], a2[i], a3[i]);
+    z1[i] = y1;
+    z2[i] = y2;
+    z3[i] = y3;
+    w1[i] = tab::kTi[0][0] * y1 + tab::kTi[0][1] * y2 + tab::kTi[0][2] * y3;
+    w2[i] = tab::kTi[1][0] * y1 + tab::kTi[1][1] * y2 + tab::kTi[1][2] * y3;
+    w3[i] = tab::kTi[2][0] * y1 + tab::kTi[2][1] * y2 + tab::kTi[2][2] * y3;
+  }
+}
+
+// f_k <- (T^-1 F)_k - (Lambda / h) W over the n components.
+void transform_rates(Eigen::Index n, double gamma_h, double alpha_h, double beta_h,
+                     double* __restrict f1, double* __restrict f2, double* __restrict f3,
+                     const double* __restrict w1, const double* __restrict w2,
+                     const double* __restrict w3) {
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double a1 = f1[i], a2 = f2[i], a3 = f3[i];
+    const double b1 = tab::kTi[0][0] * a1 + tab::kTi[0][1] * a2 + tab::kTi[0][2] * a3;
+    const double b2 = tab::kTi[1][0] * a1 + tab::kTi[1][1] * a2 + tab::kTi[1][2] * a3;
+    const double b3 = tab::kTi[2][0] * a1 + tab::kTi[2][1] * a2 + tab::kTi[2][2] * a3;
+    f1[i] = b1 - gamma_h * w1[i];
+    f2[i] = b2 - alpha_h * w2[i] + beta_h * w3[i];
+    f3[i] = b3 - beta_h * w2[i] - alpha_h * w3[i];
+  }
+}
+
+// W += the corrections dW (in f), and Z = T W.
+void apply_corrections(Eigen::Index n, const double* __restrict f1, const double* __restrict f2,
+                       const double* __restrict f3, double* __restrict w1, double* __restrict w2,
+                       double* __restrict w3, double* __restrict z1, double* __restrict z2,
+                       double* __restrict z3) {
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double v1 = w1[i] + f1[i], v2 = w2[i] + f2[i], v3 = w3[i] + f3[i];
+    w1[i] = v1;
+    w2[i] = v2;
+    w3[i] = v3;
+    z1[i] = tab::kT[0][0] * v1 + tab::kT[0][1] * v2 + tab::kT[0][2] * v3;
+    z2[i] = tab::kT[1][0] * v1 + tab::kT[1][1] * v2 + tab::kT[1][2] * v3;
+    z3[i] = tab::kT[2][0] * v1 + v2;
+  }
+}
+
 }  // namespace
 
 Radau5Integrator::Radau5Integrator(const IntegratorOptions& options) : options_(options) {
@@ -109,17 +170,13 @@ void Radau5Integrator::restart(double t, const Eigen::VectorXd& x) {
   rejected_ = false;
 }
 
-double Radau5Integrator::predicted_increment(Eigen::Index i, double cq) const {
-  return cq * (cont_[0](i) +
-               (cq - (tab::kC2 - 1.0)) * (cont_[1](i) + (cq - (tab::kC1 - 1.0)) * cont_[2](i)));
-}
-
 void Radau5Integrator::build_jacobian(double h) {
   bool built = false;
   if (has_step_) {
     // At the middle node, on the last step's polynomial, and f there: one evaluation more.
     const double cq = tab::kC2 * h / h_last_;
-    for (Eigen::Index i = 0; i < x_.size(); ++i) stage_(i) = x_(i) + predicted_increment(i, cq);
+    for (Eigen::Index i = 0; i < x_.size(); ++i)
+      stage_(i) = x_(i) + extrapolated(cq, cont_[0](i), cont_[1](i), cont_[2](i));
     const double t_mid = t_ + tab::kC2 * h;
     system_->derivatives(t_mid, stage_, estimate_);
     ++stats_.rhs_evaluations;
@@ -279,15 +336,8 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double t_new, double
     // Starting values: the last step's collocation polynomial, extrapolated (radau5.f).
     const double c3q = h / h_last_;
     const double cq[3] = {tab::kC1 * c3q, tab::kC2 * c3q, c3q};
-    for (Eigen::Index i = 0; i < n; ++i) {
-      double z[3];
-      for (int k = 0; k < 3; ++k) {
-        z[k] = predicted_increment(i, cq[k]);
-        z_[k](i) = z[k];
-      }
-      for (int k = 0; k < 3; ++k)
-        w_[k](i) = tab::kTi[k][0] * z[0] + tab::kTi[k][1] * z[1] + tab::kTi[k][2] * z[2];
-    }
+    extrapolate_stages(n, cq, cont_[0].data(), cont_[1].data(), cont_[2].data(), z_[0].data(),
+                       z_[1].data(), z_[2].data(), w_[0].data(), w_[1].data(), w_[2].data());
   } else {
     for (int k = 0; k < 3; ++k) {
       z_[k].setZero();
@@ -310,15 +360,8 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double t_new, double
     }
     stats_.rhs_evaluations += 3;
     // T^-1 F - (Lambda / h) W, in place of F.
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double a1 = f_[0](i), a2 = f_[1](i), a3 = f_[2](i);
-      const double b1 = tab::kTi[0][0] * a1 + tab::kTi[0][1] * a2 + tab::kTi[0][2] * a3;
-      const double b2 = tab::kTi[1][0] * a1 + tab::kTi[1][1] * a2 + tab::kTi[1][2] * a3;
-      const double b3 = tab::kTi[2][0] * a1 + tab::kTi[2][1] * a2 + tab::kTi[2][2] * a3;
-      f_[0](i) = b1 - gamma_h * w_[0](i);
-      f_[1](i) = b2 - alpha_h * w_[1](i) + beta_h * w_[2](i);
-      f_[2](i) = b3 - beta_h * w_[1](i) - alpha_h * w_[2](i);
-    }
+    transform_rates(n, gamma_h, alpha_h, beta_h, f_[0].data(), f_[1].data(), f_[2].data(),
+                    w_[0].data(), w_[1].data(), w_[2].data());
     solve_real(f_[0], options_.quadrature_error_control);
     solve_complex(f_[1], f_[2], options_.quadrature_error_control);
     ++newton_iterations_;
@@ -351,17 +394,8 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double t_new, double
       }
     }
     dyno_old = std::max(dyno, kEpsilon);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const double w1 = w_[0](i) + f_[0](i);
-      const double w2 = w_[1](i) + f_[1](i);
-      const double w3 = w_[2](i) + f_[2](i);
-      w_[0](i) = w1;
-      w_[1](i) = w2;
-      w_[2](i) = w3;
-      z_[0](i) = tab::kT[0][0] * w1 + tab::kT[0][1] * w2 + tab::kT[0][2] * w3;
-      z_[1](i) = tab::kT[1][0] * w1 + tab::kT[1][1] * w2 + tab::kT[1][2] * w3;
-      z_[2](i) = tab::kT[2][0] * w1 + w2;
-    }
+    apply_corrections(n, f_[0].data(), f_[1].data(), f_[2].data(), w_[0].data(), w_[1].data(),
+                      w_[2].data(), z_[0].data(), z_[1].data(), z_[2].data());
     if (faccon_ * dyno <= newton_tolerance_) return Newton::kConverged;
   }
 }

@@ -99,8 +99,6 @@ class Radau5Integrator final : public Integrator {
   // J for a step of size h from t_: at the middle node t_ + c2 h, on the last step's collocation
   // polynomial (see above), or at (t_, x_) where there is no last step.
   void build_jacobian(double h);
-  // Component i of the last step's collocation polynomial at t_ + cq h_last_, minus x_.
-  double predicted_increment(Eigen::Index i, double cq) const;
   bool factor(double h);  // E1 and E2 for h; false if one is singular
   // s I - J over the feedback states, its kinematic rows eliminated (radau5.cpp), into e, whose
   // trailing skip x skip block (at most structural_block_) holds zeros off its diagonal already.
