@@ -66,6 +66,12 @@ void extrapolate_stages(Eigen::Index n, const double (&cq)[3], const double* __r
   }
 }
 
+// y <- y - x a over m entries, x real.
+template <typename Scalar>
+void subtract_scaled(int m, Scalar a, const double* __restrict x, Scalar* __restrict y) {
+  for (int i = 0; i < m; ++i) y[i] -= x[i] * a;
+}
+
 // f_k <- (T^-1 F)_k - (Lambda / h) W over the n components.
 void transform_rates(Eigen::Index n, double gamma_h, double alpha_h, double beta_h,
                      double* __restrict f1, double* __restrict f2, double* __restrict f3,
@@ -273,10 +279,8 @@ void Radau5Integrator::reduced_solve(Scalar s, Vector& reduced, const auto& lu, 
   each_reduced([&](int i, int state) { reduced(i) = load(state); });
   const int m = static_cast<int>(reduced.size());
   const Scalar inverse = d > 0 ? Scalar(1) / s : Scalar(0);
-  for (int j = 0; j < d; ++j) {
-    const Scalar rq = inverse * load(j);
-    for (int i = 0; i < m; ++i) reduced(i) -= coupling_(i, j) * rq;
-  }
+  for (int j = 0; j < d; ++j)
+    subtract_scaled(m, inverse * load(j), coupling_.col(j).data(), reduced.data());
   lu.solve_in_place(reduced);
   for (int j = 0; j < d; ++j) store(j, inverse * (load(j) + reduced(j)));
   each_reduced([&](int i, int state) { store(state, reduced(i)); });
