@@ -14,6 +14,8 @@
 
 #include <limits>
 
+#include "sin_cos.h"
+
 namespace cranelab::detail {
 namespace {
 
@@ -120,8 +122,7 @@ class Kernel final : public DynamicsKernel {
 
   void terms(const double* q, Terms& t) const {
     const Eigen::Map<const Vec> qe(q + 3, n());
-    t.s = std::sin(q[2]);
-    t.c = std::cos(q[2]);
+    sin_cos(q[2], t.s, t.c);
     t.l = p_.L - p_.r * q[1];
     t.l1q = l1_.dot(qe);
     t.l2q = l2_.dot(qe);

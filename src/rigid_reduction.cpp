@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "sin_cos.h"
+
 namespace cranelab {
 
 RigidReduction rigid_reduction(const CraneParams& p, double phi, double theta,
@@ -9,7 +11,8 @@ RigidReduction rigid_reduction(const CraneParams& p, double phi, double theta,
   const double r = p.winch_radius, m2 = p.payload_mass, g = p.gravity;
   const double mu = p.cable_mass_per_length();
   const double l = p.nominal_length - r * phi;
-  const double s = std::sin(theta), c = std::cos(theta);
+  double s, c;
+  detail::sin_cos(theta, s, c);
   const double phd = qdot(1), thd = qdot(2);
   const double a = m2 + mu * l;
   const double b = m2 * l + 0.5 * mu * l * l;

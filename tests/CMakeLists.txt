@@ -19,6 +19,7 @@ cranelab_add_test(test_dop853 test_dop853.cpp)
 cranelab_add_test(test_orthonormal_basis test_orthonormal_basis.cpp)
 target_include_directories(test_dop853 PRIVATE ${PROJECT_SOURCE_DIR}/src/integrators)
 cranelab_add_test(test_rigid_reduction test_rigid_reduction.cpp)
+target_include_directories(test_rigid_reduction PRIVATE ${PROJECT_SOURCE_DIR}/src)  # sin_cos.h
 cranelab_add_test(test_trajectory test_trajectory.cpp)
 cranelab_add_test(test_scenario test_scenario.cpp)
 cranelab_add_test(test_output_writer test_output_writer.cpp)

@@ -1,12 +1,18 @@
 // The rigid-cable reduction (4.4) against the N = 0 model it is derived from.
 #include <cmath>
+#include <bit>
+#include <cstdint>
+#include <limits>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include <Eigen/LU>
 #include <gtest/gtest.h>
 
 #include "cranelab/crane_model.h"
 #include "cranelab/rigid_reduction.h"
+#include "sin_cos.h"
 
 namespace cranelab {
 namespace {
@@ -78,6 +84,45 @@ TEST(RigidReduction, GravityTermSignMatchesTheDynamics) {
   const double printed_g1 = -red.mass(0, 2) / red.mass(2, 2) * red.g_non(2) - red.g_non(0);
   model.forward_dynamics(q, qd, Eigen::Vector2d(printed_g1, red.g_bar(1)), qdd, ws);
   EXPECT_GT(std::abs(qdd(0)), 0.1 * p.gravity * std::sin(q(2)));
+}
+
+// The sway angle's sin and cos, remembered for the last angle per thread (src/sin_cos.h): the
+// library's own values for every angle in any order, repeats, -0 and +0, and non-finite angles;
+// and two threads asking at once get their own angles' values.
+TEST(SinCos, EqualsTheLibrarysValuesWhateverWasAskedBefore) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  std::vector<double> angles = {0.0, -0.0, 0.0, 1.0, 1.0, -1.0, -0.0, -0.0, 3.0,
+                                std::numeric_limits<double>::infinity(),
+                                std::numeric_limits<double>::quiet_NaN(), 0.5};
+  for (int i = 0; i < 50; ++i) {
+    const double a = u(rng);
+    angles.insert(angles.end(), {a, a, -a});
+  }
+  const auto same = [](double x, double y) {
+    return std::bit_cast<std::uint64_t>(x) == std::bit_cast<std::uint64_t>(y) ||
+           (std::isnan(x) && std::isnan(y));
+  };
+  for (const double a : angles) {
+    double s = 0.0, c = 0.0;
+    detail::sin_cos(a, s, c);
+    EXPECT_TRUE(same(s, std::sin(a))) << a;
+    EXPECT_TRUE(same(c, std::cos(a))) << a;
+  }
+  bool ok[2] = {true, true};
+  const auto worker = [&](int k) {
+    for (int rep = 0; rep < 2000; ++rep) {
+      const double a = k == 0 ? 0.25 + 1e-3 * (rep % 3) : -1.5 - 1e-3 * (rep % 5);
+      double s = 0.0, c = 0.0;
+      detail::sin_cos(a, s, c);
+      ok[k] = ok[k] && same(s, std::sin(a)) && same(c, std::cos(a));
+    }
+  };
+  std::thread t0(worker, 0), t1(worker, 1);
+  t0.join();
+  t1.join();
+  EXPECT_TRUE(ok[0]);
+  EXPECT_TRUE(ok[1]);
 }
 
 }  // namespace
