@@ -406,10 +406,13 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double t_new, double
 
 double Radau5Integrator::error_estimate(double h) {
   const double d1 = tab::kD1 / h, d2 = tab::kD2 / h, d3 = tab::kD3 / h;
-  // scratch_ = (d1 Z1 + d2 Z2 + d3 Z3) / h, estimate_ = E1^-1 (f0 + scratch_).
+  // scratch_ = (d1 Z1 + d2 Z2 + d3 Z3) / h, estimate_ = E1^-1 (f0 + scratch_). The quadrature rows
+  // are coupled through J_qF only where the norm reads them: out of it, nothing does (no rate
+  // depends on a quadrature, so not the filter's evaluation below either).
+  const bool couple = options_.quadrature_error_control;
   scratch_ = d1 * z_[0] + d2 * z_[1] + d3 * z_[2];
   estimate_ = f0_ + scratch_;
-  solve_real(estimate_, true);
+  solve_real(estimate_, couple);
   double error = scaled_rms(estimate_);
   if (error >= 1.0 && (!has_step_ || rejected_)) {
     // radau5.f: on a first or rejected step, filter once more, through f at x0 + estimate.
@@ -417,7 +420,7 @@ double Radau5Integrator::error_estimate(double h) {
     system_->derivatives(t_, stage_, f_[0]);
     ++stats_.rhs_evaluations;
     estimate_ = f_[0] + scratch_;
-    solve_real(estimate_, true);
+    solve_real(estimate_, couple);
     error = scaled_rms(estimate_);
   }
   return std::isfinite(error) ? std::max(error, 1e-10) : std::numeric_limits<double>::quiet_NaN();

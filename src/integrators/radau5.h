@@ -32,7 +32,8 @@
 // by substitution. Left out of the norms, they are also out of Newton's convergence test, and their
 // rows then drop J_qF: since no rate depends on them, their increments are the collocation sums of
 // the current stage rates, the exact fixed point, rather than a linearisation through a J that may
-// be several steps old which no test would check. Step control (radau5.f): h_new = h / q, q =
+// be several steps old which no test would check; in the error estimate, which no norm then reads
+// at those rows, they drop it too. Step control (radau5.f): h_new = h / q, q =
 // err^(1/4) / min(0.9, 0.9 (1 + 2 n_it) / (newt + 2 n_it)) clamped to [1/8, 5], Gustafsson's
 // predictive controller from the second accepted step, no growth right after a rejection, and a
 // first step after initialize() that fails cut tenfold (after reinitialize() the step hint is
