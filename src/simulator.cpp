@@ -1,8 +1,10 @@
 #include "cranelab/simulator.h"
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -163,39 +165,46 @@ class Probe {
   // snapshot is the row's).
   void record(double t, const VectorXd& x, const Validity& v, TimeSeries& ts) {
     const int d = model_.dof();
-    auto& out = ts.data;
-    out.push_back(t);
-    for (int i = 0; i < 2 * d; ++i) out.push_back(x(i));
+    // The row is written through a pointer into storage grown by one row: push_back's capacity
+    // check per number cost more than the numbers.
+    std::vector<double>& data = ts.data;
+    const std::size_t start = data.size();
+    data.resize(start + static_cast<std::size_t>(ts.columns()));
+    double* out = data.data() + start;
+    const auto put = [&out](std::initializer_list<double> values) {
+      for (const double value : values) *out++ = value;
+    };
+    *out++ = t;
+    for (int i = 0; i < 2 * d; ++i) *out++ = x(i);
     const ModelSnapshot& m = snapshot_;
-    out.insert(out.end(), {m.payload_position(0), m.payload_position(1), m.payload_velocity(0),
-                           m.payload_velocity(1), u_(0), u_(1), v.hoist_length, v.tension.winch,
-                           v.tension.payload});
+    put({m.payload_position(0), m.payload_position(1), m.payload_velocity(0), m.payload_velocity(1),
+         u_(0), u_(1), v.hoist_length, v.tension.winch, v.tension.payload});
     const double kinetic = m.kinetic_energy, potential = m.potential_energy;
-    out.insert(out.end(), {kinetic, potential, kinetic + potential, x(2 * d), x(2 * d + 1)});
-    if (loop_ == nullptr) return;
-    if (loop_->reference) {
-      const TrajectoryPoint r = loop_->reference->evaluate(t);
-      out.insert(out.end(), {r.pos(0), r.pos(1), r.vel(0), r.vel(1)});
+    put({kinetic, potential, kinetic + potential, x(2 * d), x(2 * d + 1)});
+    if (loop_ != nullptr) {
+      if (loop_->reference) {
+        const TrajectoryPoint r = loop_->reference->evaluate(t);
+        put({r.pos(0), r.pos(1), r.vel(0), r.vel(1)});
+      }
+      const int nz = source_.controller_states();
+      if (source_.kind() == InputSource::Kind::kContinuous) {
+        const int k = 2 * d + 2;
+        for (int i = 0; i < nz; ++i) *out++ = x(k + i);
+        for (int i = 0; i < diagnostics_; ++i) *out++ = at(out_.diagnostics, i);
+        put({out_.passive_output(0), out_.passive_output(1), out_.passive_input(0),
+             out_.passive_input(1), x(k + nz), out_.storage, x(k + nz + 1), x(k + nz + 2)});
+      } else {
+        const SampledTally& s = *tally_;
+        const double dt = t - s.t_sample;  // the held input's contribution since the last sample
+        for (int i = 0; i < nz; ++i) *out++ = s.z(i);
+        for (int i = 0; i < diagnostics_; ++i) *out++ = at(s.out.diagnostics, i);
+        put({s.out.passive_output(0), s.out.passive_output(1), s.out.passive_input(0),
+             s.out.passive_input(1), s.supply + dt * s.out.passive_output.dot(s.out.passive_input),
+             s.out.storage, s.effort_f + dt * s.u(0) * s.u(0),
+             s.effort_tau + dt * s.u(1) * s.u(1)});
+      }
     }
-    const int nz = source_.controller_states();
-    if (source_.kind() == InputSource::Kind::kContinuous) {
-      const int k = 2 * d + 2;
-      for (int i = 0; i < nz; ++i) out.push_back(x(k + i));
-      for (int i = 0; i < diagnostics_; ++i) out.push_back(at(out_.diagnostics, i));
-      out.insert(out.end(), {out_.passive_output(0), out_.passive_output(1), out_.passive_input(0),
-                             out_.passive_input(1), x(k + nz), out_.storage, x(k + nz + 1),
-                             x(k + nz + 2)});
-    } else {
-      const SampledTally& s = *tally_;
-      const double dt = t - s.t_sample;  // the held input's contribution since the last sample
-      for (int i = 0; i < nz; ++i) out.push_back(s.z(i));
-      for (int i = 0; i < diagnostics_; ++i) out.push_back(at(s.out.diagnostics, i));
-      out.insert(out.end(),
-                 {s.out.passive_output(0), s.out.passive_output(1), s.out.passive_input(0),
-                  s.out.passive_input(1),
-                  s.supply + dt * s.out.passive_output.dot(s.out.passive_input), s.out.storage,
-                  s.effort_f + dt * s.u(0) * s.u(0), s.effort_tau + dt * s.u(1) * s.u(1)});
-    }
+    assert(out == data.data() + data.size());
   }
 
  private:
