@@ -8,10 +8,12 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cranelab/integrator.h"
@@ -215,28 +217,30 @@ class VaryingStiffDecay final : public OdeSystem {
   int dimension() const override { return 1; }
   void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
                    Eigen::Ref<VectorXd> xdot) override {
-    xdot(0) = -rate(t) * (x(0) - std::cos(t)) - std::sin(t);
+    calls.push_back({t, x(0)});
+    xdot(0) = f(t, x(0));
   }
   ColumnRange exact_jacobian_columns() const override { return {0, 1}; }
   bool jacobian_columns(double t, const Eigen::Ref<const VectorXd>& x,
-                        const Eigen::Ref<const VectorXd>& f,
+                        const Eigen::Ref<const VectorXd>& f_given,
                         Eigen::Ref<MatrixXd> columns) override {
-    VectorXd f_there(1);
-    derivatives(t, x, f_there);
-    requests.push_back({t, x(0), f(0) - f_there(0)});
+    requests.push_back({t, x(0), f_given(0) - f(t, x(0))});
     columns(0, 0) = -rate(t);
     return true;
   }
   static double rate(double t) { return 1e4 * (2.0 + std::sin(3.0 * t)); }
+  static double f(double t, double x) { return -rate(t) * (x - std::cos(t)) - std::sin(t); }
   struct Request {
     double t, x, f_mismatch;  // f_mismatch: the f passed in minus f(t, x)
   };
   std::vector<Request> requests;
+  std::vector<std::pair<double, double>> calls;  // (t, x) of every evaluation asked for
 };
 
 // J for a step from t_n of size h is taken at the middle node t_n + c2 h, on the last step's
 // collocation polynomial extrapolated there (where the Newton iteration starts), with f at that
-// point; the first step, which has no polynomial, takes it at (t0, x0).
+// point, which the iteration's first evaluation there reuses: f is asked for once at that point.
+// The first step, which has no polynomial, takes J at (t0, x0).
 TEST(Radau5, JacobianIsTakenAtTheMiddleNodeOfTheStep) {
   VaryingStiffDecay system;
   IntegratorOptions o;
@@ -270,6 +274,8 @@ TEST(Radau5, JacobianIsTakenAtTheMiddleNodeOfTheStep) {
       if (t0 > 0.0) {
         EXPECT_NEAR(q.x, extrapolate(q.t), 1e-9 * (1.0 + std::abs(q.x)))
             << "J's point is not on the last step's polynomial, t = " << q.t;
+        EXPECT_EQ(std::count(system.calls.begin(), system.calls.end(), std::pair(q.t, q.x)), 1)
+            << "f evaluated again at J's point, t = " << q.t;
       }
       if (t0 == 0.0) {
         EXPECT_EQ(q.t, 0.0);

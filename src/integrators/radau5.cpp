@@ -174,13 +174,16 @@ void Radau5Integrator::restart(double t, const Eigen::VectorXd& x) {
   faccon_ = 1.0;
   theta_ = 0.0;
   rejected_ = false;
+  h_middle_rates_ = 0.0;
 }
 
 void Radau5Integrator::build_jacobian(double h) {
   bool built = false;
   if (has_step_) {
-    // At the middle node, on the last step's polynomial, and f there: one evaluation more.
-    const double cq = tab::kC2 * h / h_last_;
+    // At the middle node, on the last step's polynomial, and f there: one evaluation more, which
+    // the Newton iteration's first evaluation at that node then reuses (the same point, computed
+    // as newton() computes it).
+    const double cq = tab::kC2 * (h / h_last_);
     for (Eigen::Index i = 0; i < x_.size(); ++i)
       stage_(i) = x_(i) + extrapolated(cq, cont_[0](i), cont_[1](i), cont_[2](i));
     const double t_mid = t_ + tab::kC2 * h;
@@ -190,6 +193,7 @@ void Radau5Integrator::build_jacobian(double h) {
     if (estimate_.allFinite()) {
       stats_.rhs_evaluations += jacobian_.build(*system_, t_mid, stage_, estimate_, scratch_);
       built = true;
+      h_middle_rates_ = h;
     }
   }
   if (!built) stats_.rhs_evaluations += jacobian_.build(*system_, t_, x_, f0_, scratch_);
@@ -359,10 +363,15 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double t_new, double
   for (newton_iterations_ = 0;;) {
     if (newton_iterations_ >= max_newton_) return Newton::kFailed;
     for (int k = 0; k < 3; ++k) {
+      if (k == 1 && newton_iterations_ == 0 && has_step_ && h == h_middle_rates_) {
+        f_[1] = estimate_;  // J's rates at this very point (build_jacobian)
+        continue;
+      }
       stage_ = x_ + z_[k];
       system_->derivatives(times[k], stage_, f_[k]);
+      ++stats_.rhs_evaluations;
     }
-    stats_.rhs_evaluations += 3;
+    h_middle_rates_ = 0.0;
     // T^-1 F - (Lambda / h) W, in place of F.
     transform_rates(n, gamma_h, alpha_h, beta_h, f_[0].data(), f_[1].data(), f_[2].data(),
                     w_[0].data(), w_[1].data(), w_[2].data());
@@ -405,6 +414,7 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double t_new, double
 }
 
 double Radau5Integrator::error_estimate(double h) {
+  h_middle_rates_ = 0.0;  // estimate_ is overwritten below
   const double d1 = tab::kD1 / h, d2 = tab::kD2 / h, d3 = tab::kD3 / h;
   // scratch_ = (d1 Z1 + d2 Z2 + d3 Z3) / h, estimate_ = E1^-1 (f0 + scratch_). The quadrature rows
   // are coupled through J_qF only where the norm reads them: out of it, nothing does (no rate

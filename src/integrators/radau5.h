@@ -48,8 +48,9 @@
 // difference-quotient Jacobian of difference_jacobian.h, with the columns the system gives exactly.
 // Unlike radau5.f, which takes J at the step's start (t0, x0), J for a step of size h is taken at
 // its middle node t0 + c2 h (c2 = 0.64), on the last step's collocation polynomial extrapolated
-// there (the Newton iteration's starting value), at the cost of one evaluation of f there; the
-// first step after (re)initialisation, which has no polynomial, takes it at (t0, x0). Where J
+// there (the Newton iteration's starting value), with f there, which the iteration's first
+// evaluation at that node then reuses; the first step after (re)initialisation, which has no
+// polynomial, takes it at (t0, x0). Where J
 // changes within a step, one J for all three stages is then at most about half a step off instead
 // of a whole one: on the rigid sliding-mode loops, whose fast poles move with the sway, the Newton
 // iterations fell by 14 % and the boundary layer's rejections from 43 to 9 (docs/performance.md,
@@ -146,6 +147,8 @@ class Radau5Integrator final : public Integrator {
   bool start_finite_ = false;
   bool jacobian_current_ = false;  // J is to be used for the next step
   bool jacobian_fresh_ = false;    // J was computed for the step from t_
+  // The h whose middle node's predicted point estimate_ holds f at (build_jacobian), 0 if none.
+  double h_middle_rates_ = 0.0;
   long steps_since_initialize_ = 0;
 
   DifferenceJacobian jacobian_;
