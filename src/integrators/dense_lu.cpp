@@ -36,8 +36,8 @@ inline double magnitude(Complex a) { return a.real() * a.real() + a.imag() * a.i
 // set-up of Eigen's vectorised segment operations (alignment peeling, a tail loop) costs more than
 // the arithmetic. Returns the first zero pivot's column, or -1.
 // (The real division by the pivot is kept: Eigen divides, and the factors are Eigen's to the bit.)
-template <typename Scalar>
-Eigen::Index factor_in_place(Scalar* d, Eigen::Index n, Eigen::Index ld, int* pivots) {
+template <typename Scalar, typename Size>
+Eigen::Index factor_in_place(Scalar* d, Size n, Eigen::Index ld, int* pivots) {
   Eigen::Index first_zero_pivot = -1;
   for (Eigen::Index k = 0; k < n; ++k) {
     Scalar* ck = d + k * ld;
@@ -74,9 +74,8 @@ Eigen::Index factor_in_place(Scalar* d, Eigen::Index n, Eigen::Index ld, int* pi
   return first_zero_pivot;
 }
 
-template <typename Scalar>
-void solve_with_factor(const Scalar* d, Eigen::Index n, Eigen::Index ld, const int* pivots,
-                       Scalar* x) {
+template <typename Scalar, typename Size>
+void solve_with_factor(const Scalar* d, Size n, Eigen::Index ld, const int* pivots, Scalar* x) {
   for (Eigen::Index k = 0; k < n; ++k)
     if (pivots[k] != k) std::swap(x[k], x[pivots[k]]);
   for (Eigen::Index k = 0; k < n; ++k) {  // L y = P b, L unit lower triangular
@@ -166,6 +165,9 @@ Eigen::Index BasicDenseLu<Scalar>::factor(const Eigen::Ref<const Matrix>& a,
     for (Eigen::Index r = 0; r < m; ++r) sj[r] = a(r, j) - dot(a12_.data() + r * k, cj, k);
   }
   for (Eigen::Index i = 0; i < k; ++i) pivots_(m + i) = static_cast<int>(m + i);
+  // The Schur complement of a rigid sliding-mode loop is 3 x 3 (see solve_in_place).
+  if (m == 3)
+    return factor_in_place(s, std::integral_constant<Eigen::Index, 3>(), n, pivots_.data());
   return factor_in_place(s, m, n, pivots_.data());
 }
 
@@ -183,7 +185,12 @@ void BasicDenseLu<Scalar>::solve_in_place(Eigen::Ref<Vector> b) const {
   for (Eigen::Index i = 0; i < k; ++i) t[i] = mul(t[i], d_inverse_[i]);
   // b_1 - A_12 t, then x_1 = S^-1 (...).
   for (Eigen::Index r = 0; r < m; ++r) x[r] -= dot(a12_.data() + r * k, t, k);
-  solve_with_factor(lu_.data(), m, n, pivots_.data(), x);
+  // The Schur complement of a rigid sliding-mode loop is 3 x 3: with its size a constant the
+  // loops unroll (the same operations in the same order).
+  if (m == 3)
+    solve_with_factor(lu_.data(), std::integral_constant<Eigen::Index, 3>(), n, pivots_.data(), x);
+  else
+    solve_with_factor(lu_.data(), m, n, pivots_.data(), x);
   for (Eigen::Index j = 0; j < m; ++j) {  // x_2 = D^-1 b_2 - D^-1 A_21 x_1
     const Scalar xj = x[j];
     const Scalar* cj = c_.data() + j * k;
