@@ -299,7 +299,12 @@ class SlidingModeController final : public Controller {
       const RigidReduction red = rigid_reduction(design_, qm(1), qm(2), qdm);
       const Eigen::Matrix2d m = p_.asDiagonal() * red.m_bar * p_.asDiagonal();
       const AdaptiveVector a_tilde = z.head<12>() - pack(red, p_);
-      out.storage = 0.5 * s.dot(m * s) + 0.5 * a_tilde.dot(gamma_inverse_ * a_tilde);
+      // Gamma^-1 a_tilde: elementwise where Gamma is diagonal (so is its inverse, exactly; the
+      // product's other terms are zeros), instead of a 12 x 12 matrix-vector product.
+      const AdaptiveVector weighted =
+          gamma_diagonal_ ? AdaptiveVector(gamma_inverse_.diagonal().cwiseProduct(a_tilde))
+                          : AdaptiveVector(gamma_inverse_ * a_tilde);
+      out.storage = 0.5 * s.dot(m * s) + 0.5 * a_tilde.dot(weighted);
     }
 
     out.diagnostics.resize(config_.epsilon > 0.0 ? 14 : 12);
