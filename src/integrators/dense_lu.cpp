@@ -126,12 +126,18 @@ Eigen::Index BasicDenseLu<Scalar>::usable_block(const Eigen::Ref<const Matrix>& 
   // Partial pivoting with these states first would pivot on each d_i: |d_i| at least every entry
   // above it in its column (A_12's column; D itself has no other entries). Else: no block.
   const Eigen::Index m = n - k;
-  for (Eigen::Index i = m; i < n; ++i) {
-    const double di = magnitude(a(i, i));
-    for (Eigen::Index r = 0; r < m; ++r)
-      if (!(di >= magnitude(a(r, i)))) return 0;  // also for NaN
-  }
-  return k;
+  const auto dominant = [&](auto rows) {  // rows = m, a constant for the 3 x 3 Schur complement
+    for (Eigen::Index i = m; i < n; ++i) {
+      const Scalar* column = a.data() + i * a.outerStride();
+      const double di = magnitude(column[i]);
+      bool below = true;  // no early exit within a column: the short loop unrolls
+      for (Eigen::Index r = 0; r < rows; ++r) below &= di >= magnitude(column[r]);  // NaN: false
+      if (!below) return false;
+    }
+    return true;
+  };
+  const bool usable = m == 3 ? dominant(std::integral_constant<Eigen::Index, 3>()) : dominant(m);
+  return usable ? k : 0;
 }
 
 template <typename Scalar>
