@@ -20,7 +20,7 @@ import subprocess
 import sys
 import tempfile
 
-SIMULATION_KEYS = ("integrator", "rtol", "atol", "radau5_patient_newton")
+SIMULATION_KEYS = ("integrator", "rtol", "atol", "radau5_patient_newton", "radau5_jacobian_reuse")
 
 
 def with_setting(text, source, spec):

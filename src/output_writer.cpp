@@ -147,6 +147,7 @@ std::string format_summary_json(const Scenario& scenario, const SimulationResult
   options.insert("cvode_stability_limit_detection", io.cvode_stability_limit_detection);
   options.insert("quadrature_error_control", io.quadrature_error_control);
   options.insert("radau5_patient_newton", io.radau5_patient_newton);
+  options.insert("radau5_jacobian_reuse", io.radau5_jacobian_reuse);
   t.insert("integrator_options", std::move(options));
   t.insert("duration", sim.duration);
   t.insert("output_interval", sim.output_interval);

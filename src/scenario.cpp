@@ -555,7 +555,7 @@ bool read_simulation(const Reporter& rep, const toml::table* table, const CraneP
       "duration",        "integrator",       "rtol",         "atol",
       "fixed_step",      "initial_step",     "max_step",     "max_steps",
       "cvode_max_order", "cvode_stability_limit_detection", "quadrature_error_control",
-      "radau5_patient_newton", "min_hoist_length", "slack_tension"};
+      "radau5_patient_newton", "radau5_jacobian_reuse", "min_hoist_length", "slack_tension"};
   s.check_keys(kAllowed);
   const std::optional<double> duration = s.number("duration", kPositive, "s");
   if (duration) sim.duration = *duration;
@@ -583,6 +583,8 @@ bool read_simulation(const Reporter& rep, const toml::table* table, const CraneP
   o.quadrature_error_control =
       s.boolean("quadrature_error_control").value_or(o.quadrature_error_control);
   o.radau5_patient_newton = s.boolean("radau5_patient_newton").value_or(o.radau5_patient_newton);
+  o.radau5_jacobian_reuse = s.number_or("radau5_jacobian_reuse", o.radau5_jacobian_reuse,
+                                        Range{0.0, 1.0, false, true});
   sim.min_hoist_length = s.number_or("min_hoist_length", sim.min_hoist_length,
                                      Range{0.0, p.nominal_length, true, true}, "m");
   sim.slack_tension = s.number_or("slack_tension", sim.slack_tension, kNonNegative, "N");

@@ -596,6 +596,31 @@ TEST(Radau5, PatientNewtonTakesTheSlidingModeLoopsLongSteps) {
   EXPECT_LT((patient.final_state - reference.final_state).cwiseAbs().maxCoeff(), 1e-4);
 }
 
+// IntegratorOptions::radau5_jacobian_reuse (radau5.f's THET): kept for the next step while Newton
+// contracted with theta up to 0.05 instead of 0.01, J is rebuilt a quarter less often on the
+// sliding-mode loop, for at most 2 % more evaluations (each Jacobian costs about 8), and the
+// solution is as close to the tight run.
+TEST(Radau5, AHigherJacobianReuseThresholdRebuildsJLessOften) {
+  const std::string law = "law = \"asmc_qa\"";
+  const SimulationResult reference =
+      sweep_nominal_run(law, "integrator = \"cvode\"\nrtol = 1e-10\natol = 1e-12\n");
+  const std::string radau5 =
+      "integrator = \"radau5\"\nrtol = 1e-6\natol = 1e-8\nradau5_patient_newton = true\n";
+  const SimulationResult usual = sweep_nominal_run(law, radau5);
+  const SimulationResult lazy = sweep_nominal_run(law, radau5 + "radau5_jacobian_reuse = 0.05\n");
+  for (const SimulationResult* r : {&reference, &usual, &lazy})
+    ASSERT_EQ(r->status, SimulationStatus::kFinished) << r->reason;
+  std::printf(
+      "[ radau5   ] sliding-mode sweep run, Jacobian reuse 0.01: %ld steps, %ld Jacobians, %ld "
+      "evaluations; 0.05: %ld steps, %ld Jacobians, %ld evaluations\n",
+      usual.stats.steps, usual.stats.jacobian_evaluations, usual.stats.rhs_evaluations,
+      lazy.stats.steps, lazy.stats.jacobian_evaluations, lazy.stats.rhs_evaluations);
+  EXPECT_LT(lazy.stats.jacobian_evaluations, 0.8 * usual.stats.jacobian_evaluations);
+  EXPECT_LT(lazy.stats.rhs_evaluations, 1.02 * usual.stats.rhs_evaluations);
+  EXPECT_LT(sweep_metric_error(lazy, reference), 1e-3);
+  EXPECT_LT((lazy.final_state - reference.final_state).cwiseAbs().maxCoeff(), 1e-4);
+}
+
 // The boundary layer (4.46) of the same sweep, at its setting (patient, rtol 1e-7): inside the
 // layer the loop's gain is K_d / epsilon = 1e7, and the fast poles move with the sway within a
 // step. With J at the step's start, 43 of 365 attempts were rejected (Newton failures); with J at

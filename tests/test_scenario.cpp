@@ -236,6 +236,9 @@ std::vector<KeyCase> all_key_cases() {
   c.push_back({"[simulation]", "radau5_patient_newton", "true",
                [](S s) { return s.simulation.integrator_options.radau5_patient_newton; }, "1",
                "expected a boolean"});
+  c.push_back({"[simulation]", "radau5_jacobian_reuse", "0.05",
+               [](S s) { return s.simulation.integrator_options.radau5_jacobian_reuse == 0.05; },
+               "1", "1 is out of range; allowed: [0, 1)"});
   c.push_back({"[simulation]", "min_hoist_length", "0.5",
                [](S s) { return s.simulation.min_hoist_length == 0.5; }, "5",
                "5 [m] is out of range; allowed: (0, 5)"});

@@ -67,6 +67,10 @@ struct IntegratorOptions {
   // with the larger of the last two ratios, up to 10 iterations (radau5.h); off, radau5.f's test
   // from the second, with their geometric mean, up to 7.
   bool radau5_patient_newton = false;
+  // "radau5" only: J is kept for the next step when the last Newton iteration contracted with
+  // theta at most this (radau5.f's THET, 0.001 there; 0.01 here, radau5.h); smaller rebuilds J
+  // more often. In [0, 1).
+  double radau5_jacobian_reuse = 0.01;
   ArkodeDirkTable arkode_table = ArkodeDirkTable::kArk436L2SA;  // "arkode_dirk" method
   ArkodeInterpolant arkode_interpolant = ArkodeInterpolant::kHermite;  // "arkode_dirk" dense output
   // "arkode_dirk" only: step at exactly fixed_step with no error control (convergence studies);

@@ -119,6 +119,7 @@ py::dict simulation_dict(const SimulationOptions& s, bool duration_given) {
   d["cvode_stability_limit_detection"] = o.cvode_stability_limit_detection;
   d["quadrature_error_control"] = o.quadrature_error_control;
   d["radau5_patient_newton"] = o.radau5_patient_newton;
+  d["radau5_jacobian_reuse"] = o.radau5_jacobian_reuse;
   d["output_interval"] = s.output_interval;
   d["min_hoist_length"] = s.min_hoist_length;
   d["slack_tension"] = s.slack_tension;
@@ -260,7 +261,7 @@ void bind_scenario(py::module_& m) {
           "simulation", [](const PyScenario& s) { return simulation_dict(s.scenario.simulation, s.scenario.duration_given); },
           fmt::format("[simulation] and [output] interval as resolved (defaults filled in), a dict: duration ({}), "
                       "integrator, rtol ({}), atol ({}), fixed_step, initial_step, max_step, min_step, max_steps, "
-                      "cvode_max_order, cvode_stability_limit_detection, quadrature_error_control, radau5_patient_newton, output_interval ({}), min_hoist_length ({}), slack_tension ({}).",
+                      "cvode_max_order, cvode_stability_limit_detection, quadrature_error_control, radau5_patient_newton, radau5_jacobian_reuse, output_interval ({}), min_hoist_length ({}), slack_tension ({}).",
                       doc::SimulationOptions_duration, doc::IntegratorOptions_rtol, doc::IntegratorOptions_atol,
                       doc::SimulationOptions_output_interval, doc::SimulationOptions_min_hoist_length,
                       doc::SimulationOptions_slack_tension)

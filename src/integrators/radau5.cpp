@@ -23,11 +23,11 @@ constexpr double kSafety = 0.9;
 constexpr double kQuotientMin = 1.0 / 8.0;  // h_new <= 8 h
 constexpr double kQuotientMax = 5.0;        // h_new >= 0.2 h
 constexpr double kMinErrorAccepted = 1e-2;
-// THET: J is kept for the next step when Newton contracted this well. radau5.f's default is 0.001
-// "for small systems"; here a Jacobian costs n_feedback evaluations (10 on the N = 2 crane) against
-// 3 per Newton iteration, and 0.01 measured fastest on held_n2, mu_tip_3_4 and the flexible
-// sliding-mode runs (docs/performance.md, eleventh session).
-constexpr double kJacobianReuse = 0.01;
+// THET (IntegratorOptions::radau5_jacobian_reuse): J is kept for the next step when Newton
+// contracted this well. radau5.f's default is 0.001 "for small systems"; here a Jacobian costs
+// n_feedback evaluations (10 on the N = 2 crane) against 3 per Newton iteration, and the default
+// 0.01 measured fastest on held_n2, mu_tip_3_4 and the flexible sliding-mode runs
+// (docs/performance.md, eleventh session).
 constexpr double kFreezeLow = 1.0;   // QUOT1, QUOT2: keep h (and E1, E2) when h_new / h is
 constexpr double kFreezeHigh = 1.2;  // in [QUOT1, QUOT2]
 constexpr double kDivergence = 0.99;
@@ -354,7 +354,7 @@ Radau5Integrator::Newton Radau5Integrator::newton(double h, double t_new, double
   }
 
   faccon_ = std::pow(std::max(faccon_, kEpsilon), 0.8);
-  theta_ = kJacobianReuse;
+  theta_ = options_.radau5_jacobian_reuse;
   double dyno_old = 0.0, thq_old = 0.0;
   // The collocation equations for this h (the factorisations may be of an h within round-off).
   const double gamma_h = tab::kGamma / h, alpha_h = tab::kAlpha / h, beta_h = tab::kBeta / h;
@@ -531,7 +531,7 @@ StepStatus Radau5Integrator::step(double t_stop) {
     // Reuse (radau5.f): J while Newton contracted fast, and then the step size (so E1 and E2)
     // while the controller would change it by a factor in [1, 1.2] only.
     jacobian_fresh_ = false;
-    if (theta_ <= kJacobianReuse) {
+    if (theta_ <= options_.radau5_jacobian_reuse) {
       const double ratio = h_next / h;
       if (ratio >= kFreezeLow && ratio <= kFreezeHigh) h_next = h;
     } else {
