@@ -20,8 +20,8 @@
 // A_12 D^-1 A_21, of size n - k, is factored with partial pivoting; the same backward stability as
 // pivoting on the whole matrix in that order, at (n - k)^3 instead of n^3 (18 unknowns of a rigid
 // sliding-mode loop: 6). Otherwise the whole matrix is factored. The block is found anew at every
-// factorisation, or, where the caller knows the zero pattern (radau5: its Jacobian's), checked on
-// its diagonal only.
+// factorisation, or, where the caller knows the zero pattern (radau5: its Jacobian's), only its
+// diagonal and the pivoting condition are checked.
 //
 // A pivot that is exactly zero is recorded, as Eigen does, and that column is left unscaled; a
 // solve then divides by it and returns non-finite values. No heap allocation after construction.
