@@ -315,6 +315,8 @@ SweepOutcome run_sweep(const SweepPlan& plan, const SweepOptions& options) {
   std::mutex mutex;
   std::condition_variable ready;
   int next = first, running = 0;
+  constexpr std::chrono::milliseconds kWakeInterval{10};
+  auto last_wake = std::chrono::steady_clock::time_point{};  // the first finished run wakes it
   const int threads = std::max(1, std::min(options.threads > 0 ? options.threads
                                                                : static_cast<int>(std::thread::hardware_concurrency()),
                                            std::max(1, total - first)));
@@ -329,12 +331,19 @@ SweepOutcome run_sweep(const SweepPlan& plan, const SweepOptions& options) {
         ++running;
       }
       SweepRecord r = run_sweep_item(plan, k);
+      bool wake;
       {
         std::lock_guard lock(mutex);
         slots[static_cast<std::size_t>(k - first)] = std::move(r);
         --running;
+        // The committing thread is woken when everything claimed is done, and otherwise at most
+        // every kWakeInterval: a wake per run of ~1 ms took 2-4 % of two busy cores
+        // (docs/performance.md, fourteenth session). It also wakes by itself every 200 ms.
+        const auto now = std::chrono::steady_clock::now();
+        wake = ((next >= total || stopped()) && running == 0) || now - last_wake >= kWakeInterval;
+        if (wake) last_wake = now;
       }
-      ready.notify_one();
+      if (wake) ready.notify_one();
     }
   };
   std::vector<std::jthread> pool;
