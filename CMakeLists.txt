@@ -35,6 +35,7 @@ add_library(cranelab
   src/integrators/compiled_serial_ops.cpp
   src/integrators/integrator_factory.cpp
   src/input_signal.cpp
+  src/closed_loop_system.cpp
   src/simulator.cpp
   src/scenario.cpp
   src/toml_render.cpp

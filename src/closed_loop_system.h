@@ -1,6 +1,6 @@
 // The closed-loop system the simulator integrates: the inputs seen inside an integration segment,
 // where they come from (open loop, a continuous controller, a held sample), and the plant with its
-// energy and closed-loop integrals as an OdeSystem. Private to the library (src/simulator.cpp);
+// energy and closed-loop integrals as an OdeSystem (closed_loop_system.cpp). Private to the library;
 // the tests include it to check the system's Jacobian columns against difference quotients.
 #pragma once
 
@@ -123,10 +123,7 @@ class CraneOde final : public OdeSystem {
 
   // The columns of the controller state z, where the law's u is affine in z
   // (Controller::input_state_slope).
-  ColumnRange exact_jacobian_columns() const override {
-    if (source_.kind() != InputSource::Kind::kContinuous) return {};
-    return {source_.z_offset(), source_.controller_states()};
-  }
+  ColumnRange exact_jacobian_columns() const override;
 
   // df/dz: z enters only through u (affine, zdot and the passive pair do not read it), so
   // d(qddot)/dz = G du/dz with G = d(qddot)/du = M^-1 B, and of the integrals
@@ -134,73 +131,20 @@ class CraneOde final : public OdeSystem {
   // other row is 0. G from two more evaluations of the dynamics, which are affine in u.
   bool jacobian_columns(double t, const Eigen::Ref<const VectorXd>& x,
                         const Eigen::Ref<const VectorXd>& f,
-                        Eigen::Ref<Eigen::MatrixXd> columns) override {
-    const int d = model_.dof();
-    const auto q = x.head(d);
-    const auto qd = x.segment(d, d);
-    const double ti = clock_.input_time(t);
-    const Eigen::Vector2d u = source_.evaluate(ti, x, zdot_scratch_, out_);  // applied (limited)
-    if (!source_.input_state_slope(ti, x, out_.u, du_dz_)) return false;
-    for (int j = 0; j < 2; ++j) {
-      const double delta = 1.0 + std::abs(u(j));
-      Eigen::Vector2d probe = u;
-      probe(j) += delta;
-      model_.forward_dynamics(q, qd, probe, qddot_scratch_, ws_);
-      g_.col(j) = (qddot_scratch_ - f.segment(d, d)) / delta;
-    }
-    // Column by column (at these sizes Eigen's expression set-up would cost more than the
-    // arithmetic): the qddot rows G du/dz, W_in's, f^2's and tau^2's; every other row 0.
-    const int k = 2 * d + 2 + source_.controller_states();
-    for (Eigen::Index c = 0; c < columns.cols(); ++c) {
-      double* col = columns.col(c).data();
-      std::fill(col, col + columns.rows(), 0.0);
-      const double du0 = du_dz_(0, c), du1 = du_dz_(1, c);
-      for (int i = 0; i < d; ++i) col[d + i] = g_(i, 0) * du0 + g_(i, 1) * du1;
-      col[2 * d] = qd(0) * du0 + qd(1) * du1;
-      col[k + 1] = 2.0 * u(0) * du0;
-      col[k + 2] = 2.0 * u(1) * du1;
-    }
-    return true;
-  }
+                        Eigen::Ref<Eigen::MatrixXd> columns) override;
 
   // xdot.head(d) = qdot, exactly (derivatives() below).
   int second_order_count() const override { return model_.dof(); }
 
-  int dimension() const override {
-    return model_.state_size() + 2 +
-           (source_.kind() == InputSource::Kind::kContinuous ? source_.controller_states() + 3 : 0);
-  }
+  int dimension() const override;
 
   // W_in, W_diss and the closed-loop integrals: no derivative reads them.
-  bool is_quadrature(int i) const override {
-    const int d = model_.dof();
-    if (i == 2 * d || i == 2 * d + 1) return true;
-    if (source_.kind() != InputSource::Kind::kContinuous) return false;
-    return i >= 2 * d + 2 + source_.controller_states();
-  }
+  bool is_quadrature(int i) const override;
 
+  // Defined in closed_loop_system.cpp, its own translation unit: the integrators' hot path, whose
+  // inlining then does not change with the simulator's code around it.
   void derivatives(double t, const Eigen::Ref<const VectorXd>& x,
-                   Eigen::Ref<VectorXd> xdot) override {
-    const int d = model_.dof();
-    const auto q = x.head(d);
-    const auto qd = x.segment(d, d);
-    const double ti = clock_.input_time(t);
-    const bool continuous = source_.kind() == InputSource::Kind::kContinuous;
-    const int nz = source_.controller_states();
-    const Eigen::Vector2d u = continuous
-                                  ? source_.evaluate(ti, x, xdot.segment(2 * d + 2, nz), out_)
-                                  : source_.evaluate(ti, x, zdot_scratch_, out_);
-    model_.forward_dynamics(q, qd, u, xdot.segment(d, d), ws_);  // qddot, in place
-    xdot.head(d) = qd;
-    xdot(2 * d) = model_.input_power(qd, u);
-    xdot(2 * d + 1) = model_.dissipation_power(qd);
-    if (continuous) {
-      const int k = 2 * d + 2 + nz;
-      xdot(k) = out_.passive_output.dot(out_.passive_input);
-      xdot(k + 1) = u(0) * u(0);
-      xdot(k + 2) = u(1) * u(1);
-    }
-  }
+                   Eigen::Ref<VectorXd> xdot) override;
 
  private:
   const CraneModel& model_;
