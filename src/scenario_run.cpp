@@ -25,7 +25,7 @@ std::unique_ptr<Controller> make_controller(const Scenario& scenario) {
   }
 }
 
-SimulationResult simulate_scenario(const Scenario& scenario, std::vector<double>* series_storage) {
+SimulationResult simulate_scenario(const Scenario& scenario, Recording recording) {
   if (!scenario.duration_given) {
     throw ScenarioError(fmt::format(
         "{}: simulation.duration is required to simulate (a number of seconds > 0 in "
@@ -36,11 +36,11 @@ SimulationResult simulate_scenario(const Scenario& scenario, std::vector<double>
   Eigen::VectorXd q0, qdot0;
   initial_state(scenario, model, q0, qdot0);
   if (!scenario.closed_loop())
-    return Simulator(model, scenario.input, scenario.simulation).run(q0, qdot0, series_storage);
+    return Simulator(model, scenario.input, scenario.simulation).run(q0, qdot0, recording);
   const std::unique_ptr<Controller> controller = make_controller(scenario);
   try {
     const Simulator sim(model, *controller, scenario.loop, scenario.simulation);
-    return sim.run(q0, qdot0, series_storage);
+    return sim.run(q0, qdot0, recording);
   } catch (const std::invalid_argument& e) {
     throw ScenarioError(fmt::format("{}: {}", scenario.source, e.what()));
   }

@@ -1,12 +1,14 @@
 #include "cranelab/simulator.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <chrono>
 #include <cmath>
 #include <initializer_list>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <random>
 
 #include <fmt/format.h>
@@ -164,13 +166,32 @@ class Probe {
   // Appends one row; check(t, x) must have been called for this (t, x) just before (its model
   // snapshot is the row's).
   void record(double t, const VectorXd& x, const Validity& v, TimeSeries& ts) {
-    const int d = model_.dof();
     // The row is written through a pointer into storage grown by one row: push_back's capacity
     // check per number cost more than the numbers.
     std::vector<double>& data = ts.data;
     const std::size_t start = data.size();
     data.resize(start + static_cast<std::size_t>(ts.columns()));
-    double* out = data.data() + start;
+    [[maybe_unused]] const double* end = write_row(t, x, v, data.data() + start);
+    assert(end == data.data() + data.size());
+  }
+
+  // The law evaluated for the rates and the passive pair only (ControlOutput::rates_only): a row
+  // then holds the storage and diagnostics of an earlier full evaluation. Continuous mode only:
+  // sampled mode evaluates the law at its samples, not here.
+  void set_rates_only(bool rates_only) { out_.rates_only = rates_only; }
+  // The law's storage at input time ti (SegmentClock::input_time) and state x, evaluated in full
+  // whatever set_rates_only says (continuous mode).
+  double storage_at(double ti, const VectorXd& x) {
+    const bool rates_only = out_.rates_only;
+    out_.rates_only = false;
+    (void)source_.evaluate(ti, x, zdot_, out_);
+    out_.rates_only = rates_only;
+    return out_.storage;
+  }
+
+  // The row of check(t, x), as record() appends it, into out; returns the end of the row.
+  double* write_row(double t, const VectorXd& x, const Validity& v, double* out) const {
+    const int d = model_.dof();
     const auto put = [&out](std::initializer_list<double> values) {
       for (const double value : values) *out++ = value;
     };
@@ -204,7 +225,7 @@ class Probe {
              s.effort_tau + dt * s.u(1) * s.u(1)});
       }
     }
-    assert(out == data.data() + data.size());
+    return out;
   }
 
  private:
@@ -315,86 +336,141 @@ std::pair<SimulationStatus, std::string> describe(const Validity& v, double t, d
                       t, v.tension.winch, v.tension.payload, slack)};
 }
 
-// Tracking, sway, effort and passivity figures of a closed-loop run, from its rows (time-weighted
-// by the trapezoidal rule, so a final short row counts for its length only).
+// Tracking, sway, effort and passivity figures of a closed-loop run, from its rows in order
+// (time-weighted by the trapezoidal rule, so a final short row counts for its length only). A run
+// that keeps its rows feeds them all at its end (compute_metrics); a metrics-only run feeds each
+// row as it is taken and keeps none. The same operations in the same order: the same numbers.
+class MetricsAccumulator {
+ public:
+  MetricsAccumulator(const TimeSeries& header, const Controller& controller,
+                     const ClosedLoopOptions& loop)
+      : reference_(loop.reference.has_value()),
+        passivity_(controller.has_passivity_theorem()),
+        ct_(header.column("t")),
+        ctheta_(header.column("theta")),
+        cf_(header.column("f")),
+        ctau_(header.column("tau")),
+        ceffort_f_(header.column("effort_f")),
+        ceffort_tau_(header.column("effort_tau")),
+        csupply_(header.column("supply")),
+        cstorage_(header.column("storage")) {
+    if (reference_) {
+      // The end of the last segment that moves the payload; the sway left after it.
+      t_still_ = loop.reference->start_time();
+      for (const TrajectorySegment& seg : loop.reference->segments())
+        if (seg.rho_f != seg.rho_i) t_still_ = seg.t_end;
+      const char* const names[4][2] = {{"payload_x", "rho_d_x"},
+                                       {"payload_vx", "rhodot_d_x"},
+                                       {"payload_y", "rho_d_y"},
+                                       {"payload_vy", "rhodot_d_y"}};
+      for (int e = 0; e < 4; ++e) {
+        errors_[e].actual = header.column(names[e][0]);
+        errors_[e].desired = header.column(names[e][1]);
+      }
+    }
+  }
+
+  void add(const double* row) {
+    const double t = row[ct_];
+    const bool first = rows_ == 0;
+    if (first) t_first_ = t;
+    if (reference_) {
+      for (Error& e : errors_) {
+        const double v = row[e.actual] - row[e.desired];
+        if (first)
+          e.first = v;
+        else
+          e.sum += 0.5 * (t - t_last_) * (v * v + e.last * e.last);
+        e.max_abs = std::max(e.max_abs, std::abs(v));
+        e.last = v;
+      }
+    }
+    const double theta = row[ctheta_];
+    max_abs_theta_ = std::max(max_abs_theta_, std::abs(theta));
+    if (reference_ && t >= t_still_)
+      residual_ = std::max(std::isnan(residual_) ? 0.0 : residual_, std::abs(theta));
+    peak_f_ = std::max(peak_f_, std::abs(row[cf_]));
+    peak_tau_ = std::max(peak_tau_, std::abs(row[ctau_]));
+    effort_f_ = row[ceffort_f_];
+    effort_tau_ = row[ceffort_tau_];
+    supply_ = row[csupply_];
+    if (first) storage_first_ = row[cstorage_];
+    storage_last_ = row[cstorage_];
+    t_last_ = t;
+    ++rows_;
+  }
+
+  // The law's storage at the last row, where that row was taken without it (set_rates_only).
+  void set_last_storage(double v) { storage_last_ = v; }
+
+  std::vector<std::pair<std::string, double>> result() const {
+    std::vector<std::pair<std::string, double>> m;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double span = rows_ > 1 ? t_last_ - t_first_ : 0.0;
+    const auto rms = [&](const Error& e) {
+      if (span <= 0.0) return std::abs(rows_ == 0 ? nan : e.first);
+      return std::sqrt(e.sum / span);
+    };
+    if (reference_ && rows_ > 0) {
+      static constexpr const char* kNames[2][6] = {
+          {"rms_position_error_x", "max_position_error_x", "final_position_error_x",
+           "rms_velocity_error_x", "max_velocity_error_x", "final_velocity_error_x"},
+          {"rms_position_error_y", "max_position_error_y", "final_position_error_y",
+           "rms_velocity_error_y", "max_velocity_error_y", "final_velocity_error_y"}};
+      for (int k = 0; k < 2; ++k) {
+        const Error &p = errors_[2 * k], &v = errors_[2 * k + 1];
+        m.emplace_back(kNames[k][0], rms(p));
+        m.emplace_back(kNames[k][1], p.max_abs);
+        m.emplace_back(kNames[k][2], p.last);
+        m.emplace_back(kNames[k][3], rms(v));
+        m.emplace_back(kNames[k][4], v.max_abs);
+        m.emplace_back(kNames[k][5], v.last);
+      }
+    }
+    m.emplace_back("max_abs_theta", max_abs_theta_);
+    if (reference_) m.emplace_back("residual_sway_after", t_still_);
+    m.emplace_back("residual_sway", residual_);
+    m.emplace_back("peak_abs_f", peak_f_);
+    m.emplace_back("peak_abs_tau", peak_tau_);
+    m.emplace_back("effort_f", rows_ > 0 ? effort_f_ : nan);
+    m.emplace_back("effort_tau", rows_ > 0 ? effort_tau_ : nan);
+    if (passivity_ && rows_ > 0) {
+      m.emplace_back("supply", supply_);
+      m.emplace_back("storage_initial", storage_first_);
+      m.emplace_back("storage_final", storage_last_);
+      // The theorems' passivity inequality int y'w >= -V(0): this margin must be >= 0.
+      m.emplace_back("passivity_margin", supply_ + storage_first_);
+      // The dissipation inequality V(T) - V(0) <= int y'w: this must be >= 0 as well.
+      m.emplace_back("dissipation_margin", supply_ - (storage_last_ - storage_first_));
+    }
+    return m;
+  }
+
+ private:
+  // A tracking error, payload minus desired, of one axis' position or velocity.
+  struct Error {
+    int actual = 0, desired = 0;  // columns
+    double first = 0.0, last = 0.0, sum = 0.0, max_abs = 0.0;
+  };
+
+  bool reference_, passivity_;
+  int ct_, ctheta_, cf_, ctau_, ceffort_f_, ceffort_tau_, csupply_, cstorage_;
+  double t_still_ = 0.0;
+  std::array<Error, 4> errors_{};  // position x, velocity x, position y, velocity y
+  long rows_ = 0;
+  double t_first_ = 0.0, t_last_ = 0.0;
+  double max_abs_theta_ = 0.0, residual_ = std::numeric_limits<double>::quiet_NaN();
+  double peak_f_ = 0.0, peak_tau_ = 0.0, effort_f_ = 0.0, effort_tau_ = 0.0, supply_ = 0.0;
+  double storage_first_ = 0.0, storage_last_ = 0.0;
+};
+
 std::vector<std::pair<std::string, double>> compute_metrics(const TimeSeries& ts,
                                                             const Controller& controller,
                                                             const ClosedLoopOptions& loop) {
-  std::vector<std::pair<std::string, double>> m;
-  const int rows = ts.rows();
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  const int ct = ts.column("t"), cth = ts.column("theta"), cf = ts.column("f"),
-            ctau = ts.column("tau");
-  auto col = [&](int c) {
-    std::vector<double> v(static_cast<size_t>(rows));
-    for (int r = 0; r < rows; ++r) v[static_cast<size_t>(r)] = ts.at(r, c);
-    return v;
-  };
-  const std::vector<double> t = col(ct);
-  const double span = rows > 1 ? t.back() - t.front() : 0.0;
-  auto rms = [&](const std::vector<double>& e) {
-    if (span <= 0.0) return std::abs(e.empty() ? nan : e.front());
-    double acc = 0.0;
-    for (int r = 1; r < rows; ++r) {
-      const size_t i = static_cast<size_t>(r);
-      acc += 0.5 * (t[i] - t[i - 1]) * (e[i] * e[i] + e[i - 1] * e[i - 1]);
-    }
-    return std::sqrt(acc / span);
-  };
-  auto max_abs = [](const std::vector<double>& e) {
-    double v = 0.0;
-    for (double x : e) v = std::max(v, std::abs(x));
-    return v;
-  };
-  if (loop.reference && rows > 0) {
-    const char* axis[] = {"x", "y"};
-    for (int k = 0; k < 2; ++k) {
-      std::vector<double> ep = col(ts.column(fmt::format("payload_{}", axis[k]))),
-                          ev = col(ts.column(fmt::format("payload_v{}", axis[k])));
-      const std::vector<double> rp = col(ts.column(fmt::format("rho_d_{}", axis[k]))),
-                                rv = col(ts.column(fmt::format("rhodot_d_{}", axis[k])));
-      for (int r = 0; r < rows; ++r) {
-        ep[static_cast<size_t>(r)] -= rp[static_cast<size_t>(r)];
-        ev[static_cast<size_t>(r)] -= rv[static_cast<size_t>(r)];
-      }
-      m.emplace_back(fmt::format("rms_position_error_{}", axis[k]), rms(ep));
-      m.emplace_back(fmt::format("max_position_error_{}", axis[k]), max_abs(ep));
-      m.emplace_back(fmt::format("final_position_error_{}", axis[k]), ep.back());
-      m.emplace_back(fmt::format("rms_velocity_error_{}", axis[k]), rms(ev));
-      m.emplace_back(fmt::format("max_velocity_error_{}", axis[k]), max_abs(ev));
-      m.emplace_back(fmt::format("final_velocity_error_{}", axis[k]), ev.back());
-    }
-  }
-  const std::vector<double> theta = col(cth);
-  m.emplace_back("max_abs_theta", max_abs(theta));
-  double residual = nan;
-  if (loop.reference) {
-    // The end of the last segment that moves the payload; the sway left after it.
-    double t_still = loop.reference->start_time();
-    for (const TrajectorySegment& seg : loop.reference->segments())
-      if (seg.rho_f != seg.rho_i) t_still = seg.t_end;
-    for (int r = 0; r < rows; ++r)
-      if (t[static_cast<size_t>(r)] >= t_still)
-        residual = std::max(std::isnan(residual) ? 0.0 : residual, std::abs(theta[static_cast<size_t>(r)]));
-    m.emplace_back("residual_sway_after", t_still);
-  }
-  m.emplace_back("residual_sway", residual);
-  m.emplace_back("peak_abs_f", max_abs(col(cf)));
-  m.emplace_back("peak_abs_tau", max_abs(col(ctau)));
-  m.emplace_back("effort_f", rows > 0 ? ts.at(rows - 1, ts.column("effort_f")) : nan);
-  m.emplace_back("effort_tau", rows > 0 ? ts.at(rows - 1, ts.column("effort_tau")) : nan);
-  if (controller.has_passivity_theorem() && rows > 0) {
-    const double supply = ts.at(rows - 1, ts.column("supply"));
-    const double v0 = ts.at(0, ts.column("storage")), v1 = ts.at(rows - 1, ts.column("storage"));
-    m.emplace_back("supply", supply);
-    m.emplace_back("storage_initial", v0);
-    m.emplace_back("storage_final", v1);
-    // The theorems' passivity inequality int y'w >= -V(0): this margin must be >= 0.
-    m.emplace_back("passivity_margin", supply + v0);
-    // The dissipation inequality V(T) - V(0) <= int y'w: this must be >= 0 as well.
-    m.emplace_back("dissipation_margin", supply - (v1 - v0));
-  }
-  return m;
+  MetricsAccumulator metrics(ts, controller, loop);
+  for (int r = 0; r < ts.rows(); ++r)
+    metrics.add(ts.data.data() + static_cast<std::size_t>(r) * ts.columns());
+  return metrics.result();
 }
 
 }  // namespace
@@ -454,7 +530,7 @@ std::vector<std::string> Simulator::metric_names() const {
 }
 
 SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
-                                std::vector<double>* storage) const {
+                                Recording recording) const {
   const auto wall_start = std::chrono::steady_clock::now();
   const int d = model_.dof();
   const double t_end = options_.duration;
@@ -477,12 +553,38 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
   Sensor sensor(loop_.sensing, loop_.sample_period, d);
   SimulationResult result;
   result.series = make_series_header(model_, controller_, closed ? &loop_ : nullptr);
-  if (storage != nullptr) {
-    storage->clear();
-    result.series.data.swap(*storage);
+  const bool keep_rows = recording == Recording::kSeries;
+  if (keep_rows) {
+    const size_t expected_rows = static_cast<size_t>(t_end / options_.output_interval) + 2;
+    result.series.data.reserve(expected_rows * result.series.columns());
   }
-  const size_t expected_rows = static_cast<size_t>(t_end / options_.output_interval) + 2;
-  result.series.data.reserve(expected_rows * result.series.columns());
+  // Metrics-only (Recording::kMetricsOnly): each row is written here and folded into the metrics.
+  std::optional<MetricsAccumulator> online;
+  std::vector<double> row;
+  if (!keep_rows && closed) {
+    online.emplace(result.series, *controller_, loop_);
+    row.resize(static_cast<size_t>(result.series.columns()));
+  }
+  // The last row's time and, metrics-only, its input time and state: that row's storage is
+  // evaluated again at the end, as the rows after the first are taken without it.
+  double t_recorded = -std::numeric_limits<double>::infinity(), ti_recorded = 0.0;
+  VectorXd x_recorded;
+  const bool lean_rows = online && !sampled && controller_->has_passivity_theorem();
+  auto record = [&](double t, const VectorXd& xs, const Validity& v) {
+    t_recorded = t;
+    if (keep_rows) {
+      probe.record(t, xs, v, result.series);
+      return;
+    }
+    if (!online) return;
+    [[maybe_unused]] const double* end = probe.write_row(t, xs, v, row.data());
+    assert(end == row.data() + row.size());
+    online->add(row.data());
+    if (lean_rows) {
+      ti_recorded = clock.input_time(t);
+      x_recorded = xs;
+    }
+  };
 
   VectorXd x0 = VectorXd::Zero(ode.dimension());
   x0.head(2 * d) << q0, qdot0;
@@ -516,7 +618,11 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
     result.final_state = xs.head(2 * d);
     result.wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    if (closed) result.metrics = compute_metrics(result.series, *controller_, loop_);
+    if (lean_rows && x_recorded.size() > 0)
+      online->set_last_storage(probe.storage_at(ti_recorded, x_recorded));
+    if (closed)
+      result.metrics =
+          keep_rows ? compute_metrics(result.series, *controller_, loop_) : online->result();
     return std::move(result);  // finish ends the run: no copy of the series
   };
 
@@ -525,7 +631,8 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
     auto [status, reason] = describe(v, 0.0, probe.min_length(), options_.slack_tension);
     return finish(status, "initial state invalid: " + reason, 0.0, x0);
   }
-  probe.record(0.0, x0, v, result.series);
+  record(0.0, x0, v);
+  if (lean_rows) probe.set_rates_only(true);  // the first row has the storage; the rest need not
 
   std::vector<double> breaks;
   if (!closed) {
@@ -568,8 +675,7 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
     auto [status, reason] = describe(vb, bad, probe.min_length(), options_.slack_tension);
     integrator->interpolate(good, xs);
     const Validity vg = probe.check(good, xs);
-    if (vg.valid() && good > result.series.at(result.series.rows() - 1, 0))
-      probe.record(good, xs, vg, result.series);
+    if (vg.valid() && good > t_recorded) record(good, xs, vg);
     return finish(status, reason, good, xs);
   };
 
@@ -620,7 +726,7 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
           result.stats = integrator->stats();
           return stop_invalid(t_checked, tsc);
         }
-        probe.record(tsc, xs, vs, result.series);
+        record(tsc, xs, vs);
         t_checked = tsc;
         ++next_sample;
       }
@@ -636,9 +742,9 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
   }
   result.stats = integrator->stats();
   x = integrator->state();
-  if (result.series.at(result.series.rows() - 1, 0) < t_end * (1.0 - 1e-14)) {
+  if (t_recorded < t_end * (1.0 - 1e-14)) {
     const Validity ve = probe.check(t_end, x);
-    probe.record(t_end, x, ve, result.series);
+    record(t_end, x, ve);
   }
   return finish(SimulationStatus::kFinished,
                 fmt::format("reached the end time {:.9g} s", t_end), t_end, x);

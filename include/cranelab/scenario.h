@@ -84,9 +84,9 @@ void initial_state(const Scenario& scenario, const CraneModel& model, Eigen::Vec
 // The scenario's controller (nullptr for an open-loop scenario). Throws ScenarioError.
 std::unique_ptr<Controller> make_controller(const Scenario& scenario);
 
-// Builds the plant, the initial state and the controller, and runs the scenario. series_storage:
-// see Simulator::run's storage.
+// Builds the plant, the initial state and the controller, and runs the scenario. recording: see
+// Simulator::run and Recording.
 SimulationResult simulate_scenario(const Scenario& scenario,
-                                   std::vector<double>* series_storage = nullptr);
+                                   Recording recording = Recording::kSeries);
 
 }  // namespace cranelab

@@ -108,6 +108,13 @@ struct SimulationResult {
   std::vector<std::pair<std::string, double>> metrics;
 };
 
+// What a run keeps of its samples. kSeries: every row, in SimulationResult::series. kMetricsOnly
+// (sweeps): no row; series has its header only, and each sample is folded into the metrics as it
+// is taken. The law's storage and diagnostics, which no metric reads between the first and the
+// last sample, are then evaluated at those two only. Everything else in the result (status,
+// reason, final state, statistics, metrics) is the same to the bit.
+enum class Recording { kSeries, kMetricsOnly };
+
 class Simulator {
  public:
   Simulator(const CraneModel& model, OpenLoopInput input, SimulationOptions options);
@@ -118,14 +125,9 @@ class Simulator {
             SimulationOptions options);
 
   // Runs from (q0, qdot0) at t = 0. A kHolding input term is resolved to the holding torque of the
-  // hanging equilibrium at phi0 = q0(1).
-  // storage (optional): a buffer whose memory the series' rows take over, its contents discarded.
-  // A caller running many simulations hands the rows' memory back afterwards
-  // (storage->swap(result.series.data)), so that one run's rows reuse the last run's allocation
-  // (sweeps; under an allocator that returns large blocks to the system at once, as in Dask's
-  // workers, a fresh allocation per run cost a third of a run).
+  // hanging equilibrium at phi0 = q0(1). See Recording for what the result keeps of the samples.
   SimulationResult run(const Eigen::VectorXd& q0, const Eigen::VectorXd& qdot0,
-                       std::vector<double>* storage = nullptr) const;
+                       Recording recording = Recording::kSeries) const;
 
   // The names of SimulationResult::metrics a run reports (closed loop; empty for open loop).
   std::vector<std::string> metric_names() const;

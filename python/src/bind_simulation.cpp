@@ -231,7 +231,8 @@ void bind_simulation(py::module_& m) {
 
   m.def("simulate", &run_scenario, py::arg("scenario"),
         with_note(doc::simulate_scenario,
-                  fmt::format("Python: returns a Result. The GIL is released while the run goes on, so runs in "
+                  fmt::format("Python: returns a Result with every row (Recording::kSeries; sweep() runs "
+                              "metrics-only). The GIL is released while the run goes on, so runs in "
                               "several Python threads proceed in parallel.\n\n{}",
                               doc::Simulator_run))
             .c_str());

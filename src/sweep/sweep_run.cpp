@@ -88,9 +88,8 @@ SweepRecord run_sweep_item(const SweepPlan& plan, int run) {
   r.metrics.assign(plan.metrics.size(), std::numeric_limits<double>::quiet_NaN());
   try {
     const Scenario scenario = sweep_scenario(plan, run);
-    // Each thread's rows reuse the memory of its last run (Simulator::run's storage).
-    thread_local std::vector<double> series_storage;
-    SimulationResult result = simulate_scenario(scenario, &series_storage);
+    // The metrics are all a sweep keeps of a run: no rows.
+    const SimulationResult result = simulate_scenario(scenario, Recording::kMetricsOnly);
     r.status = result.status;
     r.reason = result.reason;
     r.final_time = result.final_time;
@@ -98,7 +97,6 @@ SweepRecord run_sweep_item(const SweepPlan& plan, int run) {
     for (std::size_t m = 0; m < plan.metrics.size(); ++m)
       for (const auto& [name, value] : result.metrics)
         if (name == plan.metrics[m]) r.metrics[m] = value;
-    series_storage.swap(result.series.data);
   } catch (const SweepError& e) {
     // A sampled crane the scenario rules reject (e.g. a negative mass from a wide range) is a
     // result of the sweep too: recorded, never dropped.

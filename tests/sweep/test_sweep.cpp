@@ -3,6 +3,7 @@
 // computations, and errors that name the key.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -278,20 +279,69 @@ TEST(SweepRun, ARunGivesTheNumbersOfItsScenarioRunDirectly) {
   }
 }
 
-TEST(SweepRun, ARunsRowsReuseTheLastRunsMemoryAndChangeNoNumber) {
-  const SweepPlan plan = plan_of(small_sweep(2));
-  std::vector<double> storage;
-  SimulationResult first = simulate_scenario(sweep_scenario(plan, 0), &storage);
-  EXPECT_EQ(first.series.data, simulate_scenario(sweep_scenario(plan, 0)).series.data);
-  const double* memory = first.series.data.data();
-  storage.swap(first.series.data);
-  // Run 2 (the next sample, the same law, so the same columns) writes into run 0's memory.
-  const SimulationResult second = simulate_scenario(sweep_scenario(plan, 2), &storage);
-  EXPECT_EQ(second.series.data.data(), memory);
-  EXPECT_TRUE(storage.empty());
-  const SimulationResult plain = simulate_scenario(sweep_scenario(plan, 2));
-  EXPECT_EQ(second.series.data, plain.series.data);
-  EXPECT_EQ(second.metrics, plain.metrics);
+// Equal to the bit, NaN included (a run that stops before the payload is still has no residual
+// sway).
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// What a sweep runs: Recording::kMetricsOnly, no rows, the law's storage at the first and the last
+// sample only. Everything it reports must be what the run with rows reports.
+void expect_metrics_only_run_is_the_same(const Scenario& scenario) {
+  SCOPED_TRACE(scenario.source);
+  const SimulationResult full = simulate_scenario(scenario);
+  const SimulationResult lean = simulate_scenario(scenario, Recording::kMetricsOnly);
+  EXPECT_TRUE(lean.series.data.empty());
+  EXPECT_EQ(lean.series.names, full.series.names);
+  EXPECT_EQ(lean.series.units, full.series.units);
+  EXPECT_EQ(lean.status, full.status);
+  EXPECT_EQ(lean.reason, full.reason);
+  EXPECT_TRUE(same_bits(lean.final_time, full.final_time));
+  EXPECT_TRUE(lean.final_state == full.final_state);
+  EXPECT_EQ(lean.stats.steps, full.stats.steps);
+  EXPECT_EQ(lean.stats.rhs_evaluations, full.stats.rhs_evaluations);
+  ASSERT_EQ(lean.metrics.size(), full.metrics.size());
+  for (std::size_t m = 0; m < full.metrics.size(); ++m) {
+    EXPECT_EQ(lean.metrics[m].first, full.metrics[m].first);
+    EXPECT_TRUE(same_bits(lean.metrics[m].second, full.metrics[m].second))
+        << full.metrics[m].first << ": " << lean.metrics[m].second << " against "
+        << full.metrics[m].second;
+  }
+}
+
+TEST(SweepRun, AMetricsOnlyRunKeepsNoRowAndReportsTheSameNumbersToTheBit) {
+  const auto shortened = [](const char* file, double duration) {
+    Scenario s = load_scenario(kThesis / file);
+    s.simulation.duration = duration;
+    return s;
+  };
+  // Continuous laws with a passivity theorem (the storage is read at the first and last rows):
+  // rigid sliding-mode in q_a and rho_a, the boundary layer, mu-tip on the flexible cable (N = 2).
+  // Each shortened to a few seconds after the payload starts to move.
+  for (const auto& [file, duration] : {std::pair{"asmc_qa_4_5.toml", 10.0},
+                                       {"asmc_rho_a_4_5.toml", 10.0},
+                                       {"asmc_boundary_4_5.toml", 10.0},
+                                       {"mu_tip_3_4.toml", 4.0}}) {
+    const Scenario s = shortened(file, duration);
+    const SimulationResult r = simulate_scenario(s);
+    ASSERT_EQ(r.status, SimulationStatus::kFinished) << r.reason;
+    const auto storage = [&](const char* name) {
+      return std::find_if(r.metrics.begin(), r.metrics.end(),
+                          [&](const auto& m) { return m.first == name; })->second;
+    };
+    // The last row's storage is not the first's (a stale one would pass for it otherwise).
+    EXPECT_NE(storage("storage_final"), storage("storage_initial"));
+    expect_metrics_only_run_is_the_same(s);
+  }
+  // A law without a passivity theorem, and a sampled loop on rig-like sensors.
+  expect_metrics_only_run_is_the_same(shortened("pd1_3_6.toml", 5.0));
+  expect_metrics_only_run_is_the_same(shortened("quanser_5_1.toml", 6.0));
+  // Runs that stop: the payload sweep's boundary layer goes slack within a microsecond on most
+  // cranes (docs/sweeps.md), where the last row is the last valid instant located.
+  const SweepPlan plan = load_sweep(fs::path(CRANELAB_SOURCE_DIR) / "scenarios" / "sweeps" /
+                                    "asmc_payload.toml");
+  const Scenario slack = sweep_scenario(plan, 2);
+  ASSERT_EQ(simulate_scenario(slack).status, SimulationStatus::kCableSlack);
+  expect_metrics_only_run_is_the_same(slack);
+  expect_metrics_only_run_is_the_same(sweep_scenario(plan, 0));
 }
 
 TEST(SweepRun, AnInvalidSampledCraneIsRecordedWithItsReasonNotDropped) {
