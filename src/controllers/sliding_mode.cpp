@@ -148,7 +148,8 @@ class SlidingModeController final : public Controller {
     delta_theta_ = deltas(0);
     delta_phi_ = deltas(1);
     rho_ = config_.coordinates == SlidingCoordinates::kRhoA;
-    jac_ = rho_ ? actuated_payload_jacobian(design_.winch_radius) : Eigen::Matrix2d::Identity();
+    jac_ = rho_ ? Eigen::Array2d(actuated_payload_jacobian(design_.winch_radius).diagonal())
+                : Eigen::Array2d::Ones();
     p_ = rho_ ? inverse_jacobian_diagonal(design_.winch_radius) : Eigen::Vector2d::Ones();
     alpha_ = Eigen::Vector2d(config_.alpha, 0.0);
     states_ = config_.feedforward == SlidingFeedforward::kNone ? 0 : 12;
@@ -273,7 +274,7 @@ class SlidingModeController final : public Controller {
       case SlidingFeedforward::kNone: break;                                // (5.1)
     }
     // U = J_ra0' U_rho (J symmetric); identity in q_a coordinates.
-    out.u = jac_ * (u_hat + u_delta + u_bar);
+    out.u = jac_ * (u_hat + u_delta + u_bar).array();
 
     if (states_ > 0) {
       // (4.21)'s adaptation a_hat_dot = -Gamma W' s.
@@ -317,9 +318,9 @@ class SlidingModeController final : public Controller {
     if (config_.epsilon > 0.0) put(sat);
     put(qt);
     put(qtd);
-    put(jac_ * u_hat);
-    put(jac_ * u_delta);
-    put(jac_ * u_bar);
+    put(jac_ * u_hat.array());
+    put(jac_ * u_delta.array());
+    put(jac_ * u_bar.array());
   }
 
   // u = J (W a_hat + u_delta + u_bar) with W = W(acc_r, vel, thetadot) of (4.21) / (4.43), or
@@ -331,13 +332,13 @@ class SlidingModeController final : public Controller {
       case SlidingFeedforward::kNone: return false;  // no state
       case SlidingFeedforward::kGravity:
         du_dz.setZero();
-        du_dz.block<2, 2>(0, 10) = jac_;
+        du_dz.block<2, 2>(0, 10) = jac_.matrix().asDiagonal();
         return true;
       case SlidingFeedforward::kFull: break;
     }
     const Eigen::Vector3d qm = q.head<3>(), qdm = qdot.head<3>();
     const Reference r = reference(t, qm, qdm);
-    du_dz = jac_ * sliding_regressor(r.acc_r, r.vel, qdm(2));
+    du_dz = jac_.matrix().asDiagonal() * sliding_regressor(r.acc_r, r.vel, qdm(2));
     return true;
   }
 
@@ -388,9 +389,9 @@ class SlidingModeController final : public Controller {
     r.qt = qm.head<2>() - d.qa;
     r.qtd = qdm.head<2>() - d.qa_dot;
     // The law's coordinates: q_a, or rho_a = J q_a + [0, L] (so rho_tilde_a = J qtilde_a).
-    const Eigen::Vector2d e = jac_ * r.qt, ed = jac_ * r.qtd;
-    const Eigen::Vector2d acc_d = jac_ * d.qa_ddot;
-    r.vel = jac_ * qdm.head<2>();
+    const Eigen::Vector2d e = jac_ * r.qt.array(), ed = jac_ * r.qtd.array();
+    const Eigen::Vector2d acc_d = jac_ * d.qa_ddot.array();
+    r.vel = jac_ * qdm.head<2>().array();
     const Eigen::Array2d lam = config_.lambda.array();
     r.s = ed + (lam * e.array()).matrix() + alpha_ * theta;
     r.acc_r = acc_d - (2.0 * lam * ed.array()).matrix() - (lam * lam * e.array()).matrix() -
@@ -410,7 +411,8 @@ class SlidingModeController final : public Controller {
   DesiredMap desired_;
   double delta_theta_ = 0.0, delta_phi_ = 0.0;
   bool rho_ = false;
-  Eigen::Matrix2d jac_;     // J_ra0 (rho_a) or 1 (q_a)
+  // J_ra0 = diag(1, -r) (rho_a) or 1 (q_a), by its diagonal: the products are elementwise.
+  Eigen::Array2d jac_;
   Eigen::Vector2d p_;       // diag(jac_^-1)
   Eigen::Vector2d alpha_;   // [alpha, 0]
   int states_ = 12;
