@@ -273,26 +273,29 @@ void Radau5Integrator::reduced_solve(Scalar s, Vector& reduced, const auto& lu, 
                                      Store store) const {
   // load(i) is r at state i; store(i, x_i) writes the solution there. The feedback states are
   // visited by runs; the d kinematic rows, when eliminated, are states 0 .. d - 1 (initialize()).
+  // The vectors are read and written through pointers taken once: through Eigen's operator() in
+  // these loops the compiler reloaded each vector's data pointer at every entry.
   const int d = second_order_;
   const std::vector<DifferenceJacobian::Run>& runs = jacobian_.feedback_runs();
+  Scalar* const y = reduced.data();
   const auto each_reduced = [&](auto&& f) {  // f(reduced index, state) for positions >= d
     for (const DifferenceJacobian::Run& run : runs)
       for (int e = std::max(0, d - run.first); e < run.length; ++e)
         f(run.first + e - d, run.state + e);
   };
-  each_reduced([&](int i, int state) { reduced(i) = load(state); });
+  each_reduced([&](int i, int state) { y[i] = load(state); });
   const int m = static_cast<int>(reduced.size());
   const Scalar inverse = d > 0 ? Scalar(1) / s : Scalar(0);
-  for (int j = 0; j < d; ++j)
-    subtract_scaled(m, inverse * load(j), coupling_.col(j).data(), reduced.data());
+  for (int j = 0; j < d; ++j) subtract_scaled(m, inverse * load(j), coupling_.col(j).data(), y);
   lu.solve_in_place(reduced);
-  for (int j = 0; j < d; ++j) store(j, inverse * (load(j) + reduced(j)));
-  each_reduced([&](int i, int state) { store(state, reduced(i)); });
+  for (int j = 0; j < d; ++j) store(j, inverse * (load(j) + y[j]));
+  each_reduced([&](int i, int state) { store(state, y[i]); });
 }
 
 void Radau5Integrator::solve_real(Eigen::VectorXd& r, bool couple_quadratures) {
+  double* const x = r.data();
   reduced_solve(
-      fac1_, reduced_real_, lu1_, [&](int i) { return r(i); }, [&](int i, double v) { r(i) = v; });
+      fac1_, reduced_real_, lu1_, [x](int i) { return x[i]; }, [x](int i, double v) { x[i] = v; });
   // Quadrature rows: fac1 k_q - J_qF k_F = r_q (without J_qF: k_q = r_q / fac1).
   if (couple_quadratures) {
     const std::vector<int>& feedback = jacobian_.feedback();
@@ -307,12 +310,14 @@ void Radau5Integrator::solve_real(Eigen::VectorXd& r, bool couple_quadratures) {
 
 void Radau5Integrator::solve_complex(Eigen::VectorXd& re, Eigen::VectorXd& im,
                                      bool couple_quadratures) {
+  double* const xr = re.data();
+  double* const xi = im.data();
   reduced_solve(
       std::complex<double>(alpha_h_, beta_h_), reduced_complex_, lu2_,
-      [&](int i) { return std::complex<double>(re(i), im(i)); },
-      [&](int i, std::complex<double> v) {
-        re(i) = v.real();
-        im(i) = v.imag();
+      [xr, xi](int i) { return std::complex<double>(xr[i], xi[i]); },
+      [xr, xi](int i, std::complex<double> v) {
+        xr[i] = v.real();
+        xi[i] = v.imag();
       });
   // Quadrature rows: (alpha + i beta) / h k_q - J_qF k_F = r_q (without J_qF: k_q = r_q / ((alpha
   // + i beta) / h)), divided out in real arithmetic.
