@@ -188,7 +188,9 @@ TEST(ComplexDenseLu, SolvesAsEigenDoesWithAndWithoutADiagonalBlock) {
   std::mt19937 rng(29);
   const double eps = std::numeric_limits<double>::epsilon();
   const std::complex<double> shift(2.68, 3.05);
-  for (const auto& [m, k] : std::vector<std::pair<int, int>>{{6, 12}, {10, 0}, {20, 0}, {4, 3}}) {
+  // {3, 12}: the rigid sliding-mode loop's shape (its 3 x 3 Schur complement has a solve of its own).
+  const std::vector<std::pair<int, int>> shapes = {{6, 12}, {3, 12}, {10, 0}, {20, 0}, {4, 3}};
+  for (const auto& [m, k] : shapes) {
     cranelab::ComplexDenseLu lu(m + k);
     for (int trial = 0; trial < 10; ++trial) {
       const Eigen::MatrixXd j =

@@ -28,6 +28,16 @@ inline Scalar dot(const Scalar* a, const Scalar* b, Eigen::Index k) {
   for (Eigen::Index i = 0; i < k; ++i) sum += mul(a[i], b[i]);
   return sum;
 }
+// t -= c x for i < k, on split arrays (complex c_i = cr_i + i ci_i, x = xr + i xi): as
+// t[i] -= mul(c[i], x) on interleaved ones. Separate restrict-qualified arrays: GCC vectorises it.
+void subtract_product(Eigen::Index k, const double* __restrict cr, const double* __restrict ci,
+                      double xr, double xi, double* __restrict tr, double* __restrict ti) {
+  for (Eigen::Index i = 0; i < k; ++i) {
+    tr[i] -= cr[i] * xr - ci[i] * xi;
+    ti[i] -= cr[i] * xi + ci[i] * xr;
+  }
+}
+
 // What pivoting compares: |a|, or for complex a the squared modulus, which orders as the modulus.
 inline double magnitude(double a) { return std::abs(a); }
 inline double magnitude(Complex a) { return a.real() * a.real() + a.imag() * a.imag(); }
@@ -171,6 +181,24 @@ Eigen::Index BasicDenseLu<Scalar>::factor(const Eigen::Ref<const Matrix>& a,
     for (Eigen::Index r = 0; r < m; ++r) sj[r] = a(r, j) - dot(a12_.data() + r * k, cj, k);
   }
   for (Eigen::Index i = 0; i < k; ++i) pivots_(m + i) = static_cast<int>(m + i);
+  if constexpr (kComplex) {
+    double* a12_re = split_.data();
+    double* a12_im = a12_re + m * k;
+    double* c_re = a12_im + m * k;
+    double* c_im = c_re + m * k;
+    double* d_re = c_im + m * k;
+    double* d_im = d_re + k;
+    for (Eigen::Index i = 0; i < m * k; ++i) {
+      a12_re[i] = a12_[i].real();
+      a12_im[i] = a12_[i].imag();
+      c_re[i] = c_[i].real();
+      c_im[i] = c_[i].imag();
+    }
+    for (Eigen::Index i = 0; i < k; ++i) {
+      d_re[i] = d_inverse_[i].real();
+      d_im[i] = d_inverse_[i].imag();
+    }
+  }
   // The Schur complement of a rigid sliding-mode loop is 3 x 3 (see solve_in_place).
   if (m == 3)
     return factor_in_place(s, std::integral_constant<Eigen::Index, 3>(), n, pivots_.data());
@@ -187,20 +215,56 @@ void BasicDenseLu<Scalar>::solve_in_place(Eigen::Ref<Vector> b) const {
     return;
   }
   const Eigen::Index m = n - k_, k = k_;
-  Scalar* t = x + m;  // b_2, then D^-1 b_2, then x_2
-  for (Eigen::Index i = 0; i < k; ++i) t[i] = mul(t[i], d_inverse_[i]);
-  // b_1 - A_12 t, then x_1 = S^-1 (...).
-  for (Eigen::Index r = 0; r < m; ++r) x[r] -= dot(a12_.data() + r * k, t, k);
   // The Schur complement of a rigid sliding-mode loop is 3 x 3: with its size a constant the
   // loops unroll (the same operations in the same order).
-  if (m == 3)
-    solve_with_factor(lu_.data(), std::integral_constant<Eigen::Index, 3>(), n, pivots_.data(), x);
-  else
-    solve_with_factor(lu_.data(), m, n, pivots_.data(), x);
-  for (Eigen::Index j = 0; j < m; ++j) {  // x_2 = D^-1 b_2 - D^-1 A_21 x_1
-    const Scalar xj = x[j];
-    const Scalar* cj = c_.data() + j * k;
-    for (Eigen::Index i = 0; i < k; ++i) t[i] -= mul(cj[i], xj);
+  const auto solve_schur = [&] {
+    if (m == 3)
+      solve_with_factor(lu_.data(), std::integral_constant<Eigen::Index, 3>(), n, pivots_.data(),
+                        x);
+    else
+      solve_with_factor(lu_.data(), m, n, pivots_.data(), x);
+  };
+  Scalar* t = x + m;  // b_2, then D^-1 b_2, then x_2
+  if constexpr (kComplex) {
+    // As below, on split arrays: t = D^-1 b_2 elementwise, x_1 = S^-1 (b_1 - A_12 t), then
+    // t -= D^-1 A_21 x_1.
+    const double* __restrict a12_re = split_.data();
+    const double* __restrict a12_im = a12_re + m * k;
+    const double* __restrict c_re = a12_im + m * k;
+    const double* __restrict c_im = c_re + m * k;
+    const double* __restrict d_re = c_im + m * k;
+    const double* __restrict d_im = d_re + k;
+    double* __restrict t_re = t_split_.data();
+    double* __restrict t_im = t_re + k;
+    for (Eigen::Index i = 0; i < k; ++i) {
+      const double a = t[i].real(), b = t[i].imag();
+      t_re[i] = a * d_re[i] - b * d_im[i];
+      t_im[i] = a * d_im[i] + b * d_re[i];
+    }
+    for (Eigen::Index r = 0; r < m; ++r) {
+      const double* ar = a12_re + r * k;
+      const double* ai = a12_im + r * k;
+      double sum_re = 0.0, sum_im = 0.0;
+      for (Eigen::Index i = 0; i < k; ++i) {
+        sum_re += ar[i] * t_re[i] - ai[i] * t_im[i];
+        sum_im += ar[i] * t_im[i] + ai[i] * t_re[i];
+      }
+      x[r] = Scalar(x[r].real() - sum_re, x[r].imag() - sum_im);
+    }
+    solve_schur();
+    for (Eigen::Index j = 0; j < m; ++j)
+      subtract_product(k, c_re + j * k, c_im + j * k, x[j].real(), x[j].imag(), t_re, t_im);
+    for (Eigen::Index i = 0; i < k; ++i) t[i] = Scalar(t_re[i], t_im[i]);
+  } else {
+    for (Eigen::Index i = 0; i < k; ++i) t[i] = mul(t[i], d_inverse_[i]);
+    // b_1 - A_12 t, then x_1 = S^-1 (...).
+    for (Eigen::Index r = 0; r < m; ++r) x[r] -= dot(a12_.data() + r * k, t, k);
+    solve_schur();
+    for (Eigen::Index j = 0; j < m; ++j) {  // x_2 = D^-1 b_2 - D^-1 A_21 x_1
+      const Scalar xj = x[j];
+      const Scalar* cj = c_.data() + j * k;
+      for (Eigen::Index i = 0; i < k; ++i) t[i] -= mul(cj[i], xj);
+    }
   }
 }
 

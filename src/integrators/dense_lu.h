@@ -34,6 +34,7 @@
 #pragma once
 
 #include <complex>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -47,7 +48,13 @@ class BasicDenseLu {
 
   BasicDenseLu() = default;
   explicit BasicDenseLu(Eigen::Index n)
-      : lu_(n, n), pivots_(n), a12_(n * n), c_(n * n), d_inverse_(n) {}
+      : lu_(n, n),
+        pivots_(n),
+        a12_(n * n),
+        c_(n * n),
+        d_inverse_(n),
+        split_(kComplex ? 6 * n * n : 0),
+        t_split_(kComplex ? 2 * n : 0) {}
 
   Eigen::Index size() const { return lu_.rows(); }
 
@@ -85,6 +92,13 @@ class BasicDenseLu {
   Vector a12_;        // A_12, m x k row-major (leading dimension k)
   Vector c_;          // D^-1 A_21, k x m column-major (leading dimension k)
   Vector d_inverse_;  // 1 / d_i
+  // Complex scalars: a12_, c_ and d_inverse_ again with real and imaginary parts in separate
+  // arrays, and the solve's D^-1 b_2 likewise, so that the loops over the block's k entries
+  // vectorise (interleaved, each complex product needs shuffles). The same operations in the
+  // same order as on the interleaved arrays: the same numbers.
+  static constexpr bool kComplex = !std::is_same_v<Scalar, double>;
+  Eigen::VectorXd split_;            // [a12 re | a12 im | c re | c im | 1/d re | 1/d im]
+  mutable Eigen::VectorXd t_split_;  // solve_in_place's scratch: [re | im] of D^-1 b_2, then x_2
 };
 
 using DenseLu = BasicDenseLu<double>;
