@@ -28,6 +28,17 @@ inline Scalar dot(const Scalar* a, const Scalar* b, Eigen::Index k) {
   for (Eigen::Index i = 0; i < k; ++i) sum += mul(a[i], b[i]);
   return sum;
 }
+// t <- t d elementwise for i < k, on split arrays (complex t_i = tr_i + i ti_i, d likewise): as
+// t[i] = mul(t[i], d[i]) on interleaved ones.
+void multiply(Eigen::Index k, const double* __restrict dr, const double* __restrict di,
+              double* __restrict tr, double* __restrict ti) {
+  for (Eigen::Index i = 0; i < k; ++i) {
+    const double a = tr[i], b = ti[i];
+    tr[i] = a * dr[i] - b * di[i];
+    ti[i] = a * di[i] + b * dr[i];
+  }
+}
+
 // t -= c x for i < k, on split arrays (complex c_i = cr_i + i ci_i, x = xr + i xi): as
 // t[i] -= mul(c[i], x) on interleaved ones. Separate restrict-qualified arrays: GCC vectorises it.
 void subtract_product(Eigen::Index k, const double* __restrict cr, const double* __restrict ci,
@@ -209,62 +220,85 @@ template <typename Scalar>
 void BasicDenseLu<Scalar>::solve_in_place(Eigen::Ref<Vector> b) const {
   assert(b.size() == lu_.rows());
   const Eigen::Index n = lu_.rows();
-  Scalar* x = b.data();
-  if (k_ == 0) {
-    solve_with_factor(lu_.data(), n, n, pivots_.data(), x);
-    return;
-  }
-  const Eigen::Index m = n - k_, k = k_;
-  // The Schur complement of a rigid sliding-mode loop is 3 x 3: with its size a constant the
-  // loops unroll (the same operations in the same order).
-  const auto solve_schur = [&] {
+  if constexpr (kComplex) {
+    double* re = b_split_.data();
+    double* im = re + n;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      re[i] = b[i].real();
+      im[i] = b[i].imag();
+    }
+    solve_in_place(re, im);
+    for (Eigen::Index i = 0; i < n; ++i) b[i] = Scalar(re[i], im[i]);
+  } else {
+    double* x = b.data();
+    if (k_ == 0) {
+      solve_with_factor(lu_.data(), n, n, pivots_.data(), x);
+      return;
+    }
+    const Eigen::Index m = n - k_, k = k_;
+    double* t = x + m;  // b_2, then D^-1 b_2, then x_2
+    for (Eigen::Index i = 0; i < k; ++i) t[i] = mul(t[i], d_inverse_[i]);
+    // b_1 - A_12 t, then x_1 = S^-1 (...). The Schur complement of a rigid sliding-mode loop is
+    // 3 x 3: with its size a constant the loops unroll (the same operations in the same order).
+    for (Eigen::Index r = 0; r < m; ++r) x[r] -= dot(a12_.data() + r * k, t, k);
     if (m == 3)
       solve_with_factor(lu_.data(), std::integral_constant<Eigen::Index, 3>(), n, pivots_.data(),
                         x);
     else
       solve_with_factor(lu_.data(), m, n, pivots_.data(), x);
-  };
-  Scalar* t = x + m;  // b_2, then D^-1 b_2, then x_2
-  if constexpr (kComplex) {
-    // As below, on split arrays: t = D^-1 b_2 elementwise, x_1 = S^-1 (b_1 - A_12 t), then
-    // t -= D^-1 A_21 x_1.
-    const double* __restrict a12_re = split_.data();
-    const double* __restrict a12_im = a12_re + m * k;
-    const double* __restrict c_re = a12_im + m * k;
-    const double* __restrict c_im = c_re + m * k;
-    const double* __restrict d_re = c_im + m * k;
-    const double* __restrict d_im = d_re + k;
-    double* __restrict t_re = t_split_.data();
-    double* __restrict t_im = t_re + k;
-    for (Eigen::Index i = 0; i < k; ++i) {
-      const double a = t[i].real(), b = t[i].imag();
-      t_re[i] = a * d_re[i] - b * d_im[i];
-      t_im[i] = a * d_im[i] + b * d_re[i];
-    }
-    for (Eigen::Index r = 0; r < m; ++r) {
-      const double* ar = a12_re + r * k;
-      const double* ai = a12_im + r * k;
-      double sum_re = 0.0, sum_im = 0.0;
-      for (Eigen::Index i = 0; i < k; ++i) {
-        sum_re += ar[i] * t_re[i] - ai[i] * t_im[i];
-        sum_im += ar[i] * t_im[i] + ai[i] * t_re[i];
-      }
-      x[r] = Scalar(x[r].real() - sum_re, x[r].imag() - sum_im);
-    }
-    solve_schur();
-    for (Eigen::Index j = 0; j < m; ++j)
-      subtract_product(k, c_re + j * k, c_im + j * k, x[j].real(), x[j].imag(), t_re, t_im);
-    for (Eigen::Index i = 0; i < k; ++i) t[i] = Scalar(t_re[i], t_im[i]);
-  } else {
-    for (Eigen::Index i = 0; i < k; ++i) t[i] = mul(t[i], d_inverse_[i]);
-    // b_1 - A_12 t, then x_1 = S^-1 (...).
-    for (Eigen::Index r = 0; r < m; ++r) x[r] -= dot(a12_.data() + r * k, t, k);
-    solve_schur();
     for (Eigen::Index j = 0; j < m; ++j) {  // x_2 = D^-1 b_2 - D^-1 A_21 x_1
-      const Scalar xj = x[j];
-      const Scalar* cj = c_.data() + j * k;
+      const double xj = x[j];
+      const double* cj = c_.data() + j * k;
       for (Eigen::Index i = 0; i < k; ++i) t[i] -= mul(cj[i], xj);
     }
+  }
+}
+
+template <typename Scalar>
+void BasicDenseLu<Scalar>::solve_in_place(double* re, double* im) const
+  requires(!std::is_same_v<Scalar, double>)
+{
+  const Eigen::Index n = lu_.rows();
+  Scalar* x = x_scratch_.data();
+  if (k_ == 0) {
+    for (Eigen::Index i = 0; i < n; ++i) x[i] = Scalar(re[i], im[i]);
+    solve_with_factor(lu_.data(), n, n, pivots_.data(), x);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      re[i] = x[i].real();
+      im[i] = x[i].imag();
+    }
+    return;
+  }
+  // As the real solve: t = D^-1 b_2 (in place of b_2), x_1 = S^-1 (b_1 - A_12 t) on an
+  // interleaved copy, t -= D^-1 A_21 x_1, with the complex products written out.
+  const Eigen::Index m = n - k_, k = k_;
+  const double* a12_re = split_.data();
+  const double* a12_im = a12_re + m * k;
+  const double* c_re = a12_im + m * k;
+  const double* c_im = c_re + m * k;
+  const double* d_re = c_im + m * k;
+  const double* d_im = d_re + k;
+  double* t_re = re + m;
+  double* t_im = im + m;
+  multiply(k, d_re, d_im, t_re, t_im);
+  for (Eigen::Index r = 0; r < m; ++r) {
+    const double* ar = a12_re + r * k;
+    const double* ai = a12_im + r * k;
+    double sum_re = 0.0, sum_im = 0.0;
+    for (Eigen::Index i = 0; i < k; ++i) {
+      sum_re += ar[i] * t_re[i] - ai[i] * t_im[i];
+      sum_im += ar[i] * t_im[i] + ai[i] * t_re[i];
+    }
+    x[r] = Scalar(re[r] - sum_re, im[r] - sum_im);
+  }
+  if (m == 3)
+    solve_with_factor(lu_.data(), std::integral_constant<Eigen::Index, 3>(), n, pivots_.data(), x);
+  else
+    solve_with_factor(lu_.data(), m, n, pivots_.data(), x);
+  for (Eigen::Index j = 0; j < m; ++j) {
+    subtract_product(k, c_re + j * k, c_im + j * k, x[j].real(), x[j].imag(), t_re, t_im);
+    re[j] = x[j].real();
+    im[j] = x[j].imag();
   }
 }
 

@@ -54,7 +54,8 @@ class BasicDenseLu {
         c_(n * n),
         d_inverse_(n),
         split_(kComplex ? 6 * n * n : 0),
-        t_split_(kComplex ? 2 * n : 0) {}
+        b_split_(kComplex ? 2 * n : 0),
+        x_scratch_(kComplex ? n : 0) {}
 
   Eigen::Index size() const { return lu_.rows(); }
 
@@ -71,6 +72,10 @@ class BasicDenseLu {
 
   // b <- A^-1 b with the last factorisation.
   void solve_in_place(Eigen::Ref<Vector> b) const;
+  // The same for complex scalars with b given by its real and imaginary parts, re[0..n) and
+  // im[0..n): the numbers of solve_in_place on the interleaved b, which calls it.
+  void solve_in_place(double* re, double* im) const
+    requires(!std::is_same_v<Scalar, double>);
 
   // The size k of the trailing diagonal block the last factorisation eliminated (0: none, the
   // whole matrix was factored).
@@ -93,12 +98,13 @@ class BasicDenseLu {
   Vector c_;          // D^-1 A_21, k x m column-major (leading dimension k)
   Vector d_inverse_;  // 1 / d_i
   // Complex scalars: a12_, c_ and d_inverse_ again with real and imaginary parts in separate
-  // arrays, and the solve's D^-1 b_2 likewise, so that the loops over the block's k entries
+  // arrays, and the solve on split vectors, so that the loops over the block's k entries
   // vectorise (interleaved, each complex product needs shuffles). The same operations in the
-  // same order as on the interleaved arrays: the same numbers.
+  // same order as on interleaved arrays: the same numbers.
   static constexpr bool kComplex = !std::is_same_v<Scalar, double>;
   Eigen::VectorXd split_;            // [a12 re | a12 im | c re | c im | 1/d re | 1/d im]
-  mutable Eigen::VectorXd t_split_;  // solve_in_place's scratch: [re | im] of D^-1 b_2, then x_2
+  mutable Eigen::VectorXd b_split_;  // the interleaved solve's b, split: [re | im]
+  mutable Vector x_scratch_;         // the split solve's interleaved x_1 (or x, without a block)
 };
 
 using DenseLu = BasicDenseLu<double>;

@@ -66,9 +66,8 @@ void extrapolate_stages(Eigen::Index n, const double (&cq)[3], const double* __r
   }
 }
 
-// y <- y - x a over m entries, x real.
-template <typename Scalar>
-void subtract_scaled(int m, Scalar a, const double* __restrict x, Scalar* __restrict y) {
+// y <- y - x a over m entries.
+void subtract_scaled(int m, double a, const double* __restrict x, double* __restrict y) {
   for (int i = 0; i < m; ++i) y[i] -= x[i] * a;
 }
 
@@ -145,7 +144,7 @@ void Radau5Integrator::initialize(OdeSystem& system, double t0, const Eigen::Vec
   coupling_.setZero(m, second_order_);
   block_real_.setZero(nf);
   reduced_real_.setZero(m);
-  reduced_complex_.setZero(m);
+  reduced_split_.setZero(2 * m);
   mask_ = integrator_checks::error_mask(system, n, options_);
   stats_ = {};
   steps_since_initialize_ = 0;
@@ -268,34 +267,27 @@ void Radau5Integrator::gather_coupling() {
   }
 }
 
-template <typename Vector, typename Scalar, typename Load, typename Store>
-void Radau5Integrator::reduced_solve(Scalar s, Vector& reduced, const auto& lu, Load load,
-                                     Store store) const {
-  // load(i) is r at state i; store(i, x_i) writes the solution there. The feedback states are
-  // visited by runs; the d kinematic rows, when eliminated, are states 0 .. d - 1 (initialize()).
-  // The vectors are read and written through pointers taken once: through Eigen's operator() in
-  // these loops the compiler reloaded each vector's data pointer at every entry.
+template <typename F>
+void Radau5Integrator::each_reduced(F&& f) const {
   const int d = second_order_;
-  const std::vector<DifferenceJacobian::Run>& runs = jacobian_.feedback_runs();
-  Scalar* const y = reduced.data();
-  const auto each_reduced = [&](auto&& f) {  // f(reduced index, state) for positions >= d
-    for (const DifferenceJacobian::Run& run : runs)
-      for (int e = std::max(0, d - run.first); e < run.length; ++e)
-        f(run.first + e - d, run.state + e);
-  };
-  each_reduced([&](int i, int state) { y[i] = load(state); });
-  const int m = static_cast<int>(reduced.size());
-  const Scalar inverse = d > 0 ? Scalar(1) / s : Scalar(0);
-  for (int j = 0; j < d; ++j) subtract_scaled(m, inverse * load(j), coupling_.col(j).data(), y);
-  lu.solve_in_place(reduced);
-  for (int j = 0; j < d; ++j) store(j, inverse * (load(j) + y[j]));
-  each_reduced([&](int i, int state) { store(state, y[i]); });
+  for (const DifferenceJacobian::Run& run : jacobian_.feedback_runs())
+    for (int e = std::max(0, d - run.first); e < run.length; ++e)
+      f(run.first + e - d, run.state + e);
 }
 
+// The vectors are read and written through pointers taken once: through Eigen's operator() in
+// these loops the compiler reloaded each vector's data pointer at every entry.
 void Radau5Integrator::solve_real(Eigen::VectorXd& r, bool couple_quadratures) {
   double* const x = r.data();
-  reduced_solve(
-      fac1_, reduced_real_, lu1_, [x](int i) { return x[i]; }, [x](int i, double v) { x[i] = v; });
+  double* const y = reduced_real_.data();
+  const int d = second_order_;
+  const int m = static_cast<int>(reduced_real_.size());
+  each_reduced([&](int i, int state) { y[i] = x[state]; });
+  const double inverse = d > 0 ? 1.0 / fac1_ : 0.0;
+  for (int j = 0; j < d; ++j) subtract_scaled(m, inverse * x[j], coupling_.col(j).data(), y);
+  lu1_.solve_in_place(reduced_real_);
+  for (int j = 0; j < d; ++j) x[j] = inverse * (x[j] + y[j]);
+  each_reduced([&](int i, int state) { x[state] = y[i]; });
   // Quadrature rows: fac1 k_q - J_qF k_F = r_q (without J_qF: k_q = r_q / fac1).
   if (couple_quadratures) {
     const std::vector<int>& feedback = jacobian_.feedback();
@@ -310,15 +302,35 @@ void Radau5Integrator::solve_real(Eigen::VectorXd& r, bool couple_quadratures) {
 
 void Radau5Integrator::solve_complex(Eigen::VectorXd& re, Eigen::VectorXd& im,
                                      bool couple_quadratures) {
+  // As solve_real, with (alpha + i beta) / h for fac1, on the real and imaginary parts apart (the
+  // coupling is real): the numbers of the same solve on complex vectors.
+  using Complex = std::complex<double>;
   double* const xr = re.data();
   double* const xi = im.data();
-  reduced_solve(
-      std::complex<double>(alpha_h_, beta_h_), reduced_complex_, lu2_,
-      [xr, xi](int i) { return std::complex<double>(xr[i], xi[i]); },
-      [xr, xi](int i, std::complex<double> v) {
-        xr[i] = v.real();
-        xi[i] = v.imag();
-      });
+  const int d = second_order_;
+  const int m = static_cast<int>(reduced_real_.size());
+  double* const yr = reduced_split_.data();
+  double* const yi = yr + m;
+  each_reduced([&](int i, int state) {
+    yr[i] = xr[state];
+    yi[i] = xi[state];
+  });
+  const Complex inverse = d > 0 ? Complex(1) / Complex(alpha_h_, beta_h_) : Complex(0);
+  for (int j = 0; j < d; ++j) {
+    const Complex a = inverse * Complex(xr[j], xi[j]);
+    subtract_scaled(m, a.real(), coupling_.col(j).data(), yr);
+    subtract_scaled(m, a.imag(), coupling_.col(j).data(), yi);
+  }
+  lu2_.solve_in_place(yr, yi);
+  for (int j = 0; j < d; ++j) {
+    const Complex v = inverse * (Complex(xr[j], xi[j]) + Complex(yr[j], yi[j]));
+    xr[j] = v.real();
+    xi[j] = v.imag();
+  }
+  each_reduced([&](int i, int state) {
+    xr[state] = yr[i];
+    xi[state] = yi[i];
+  });
   // Quadrature rows: (alpha + i beta) / h k_q - J_qF k_F = r_q (without J_qF: k_q = r_q / ((alpha
   // + i beta) / h)), divided out in real arithmetic.
   const std::vector<int>& feedback = jacobian_.feedback();

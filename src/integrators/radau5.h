@@ -106,10 +106,10 @@ class Radau5Integrator final : public Integrator {
   // trailing skip x skip block (at most structural_block_) holds zeros off its diagonal already.
   template <typename Matrix, typename Scalar>
   void reduced_matrix(Scalar s, Matrix& e, int skip) const;
-  // x = (s I - J)^-1 r over the feedback states, by the factors lu of reduced_matrix(s): r read
-  // by load(state), x written by store(state, value); reduced is scratch.
-  template <typename Vector, typename Scalar, typename Load, typename Store>
-  void reduced_solve(Scalar s, Vector& reduced, const auto& lu, Load load, Store store) const;
+  // f(reduced index, state) for the feedback states after the d eliminated kinematic ones (states
+  // 0 .. d - 1, initialize()), which are the unknowns of reduced_matrix's systems, by runs.
+  template <typename F>
+  void each_reduced(F&& f) const;
   void gather_coupling();  // coupling_ and structural_block_ from the last Jacobian
   // The simplified Newton iteration for a step of size h. kSlow sets h_retry, the step it predicts
   // would converge.
@@ -162,7 +162,7 @@ class Radau5Integrator final : public Integrator {
   int clean_block_ = 0;         // the trailing block e1_ and e2_ hold zeros in off the diagonal
   Eigen::VectorXd block_real_;  // the feedback states' solution, for J_qF's dot products
   Eigen::VectorXd reduced_real_;
-  Eigen::VectorXcd reduced_complex_;
+  Eigen::VectorXd reduced_split_;  // the complex system's unknowns: [re | im]
 
   Eigen::VectorXd x_, f0_, stage_, scratch_, estimate_, inverse_scale_;
   Eigen::VectorXd z_[3];     // stage increments X_i - x0
