@@ -178,38 +178,73 @@ Eigen::Index BasicDenseLu<Scalar>::factor(const Eigen::Ref<const Matrix>& a,
     return factor_in_place(lu_.data(), n, n, pivots_.data());
   }
   const Eigen::Index m = n - k_, k = k_;
-  for (Eigen::Index i = 0; i < k; ++i) d_inverse_[i] = reciprocal(a(m + i, m + i));
-  for (Eigen::Index i = 0; i < k; ++i)
-    for (Eigen::Index r = 0; r < m; ++r) a12_[r * k + i] = a(r, m + i);
-  for (Eigen::Index j = 0; j < m; ++j)
-    for (Eigen::Index i = 0; i < k; ++i) c_[j * k + i] = mul(a(m + i, j), d_inverse_[i]);
-  // S = A_11 - A_12 D^-1 A_21 in the leading m x m corner of lu_: each entry one dot product of
-  // length k (m is the small side: 3 unknowns of a rigid sliding-mode loop against 12).
+  // The blocks through column pointers (a is column-major, leading dimension ld).
+  const Scalar* const a0 = a.data();
+  const Eigen::Index ld = a.outerStride();
   Scalar* s = lu_.data();
-  for (Eigen::Index j = 0; j < m; ++j) {
-    Scalar* sj = s + j * n;
-    const Scalar* cj = c_.data() + j * k;
-    for (Eigen::Index r = 0; r < m; ++r) sj[r] = a(r, j) - dot(a12_.data() + r * k, cj, k);
-  }
-  for (Eigen::Index i = 0; i < k; ++i) pivots_(m + i) = static_cast<int>(m + i);
   if constexpr (kComplex) {
+    // The same operations as below on split arrays (the solve's, split_), with the complex
+    // products written out.
     double* a12_re = split_.data();
     double* a12_im = a12_re + m * k;
     double* c_re = a12_im + m * k;
     double* c_im = c_re + m * k;
     double* d_re = c_im + m * k;
     double* d_im = d_re + k;
-    for (Eigen::Index i = 0; i < m * k; ++i) {
-      a12_re[i] = a12_[i].real();
-      a12_im[i] = a12_[i].imag();
-      c_re[i] = c_[i].real();
-      c_im[i] = c_[i].imag();
-    }
     for (Eigen::Index i = 0; i < k; ++i) {
-      d_re[i] = d_inverse_[i].real();
-      d_im[i] = d_inverse_[i].imag();
+      const Scalar d = reciprocal(a0[(m + i) * ld + m + i]);
+      d_re[i] = d.real();
+      d_im[i] = d.imag();
+      const Scalar* column = a0 + (m + i) * ld;
+      for (Eigen::Index r = 0; r < m; ++r) {
+        a12_re[r * k + i] = column[r].real();
+        a12_im[r * k + i] = column[r].imag();
+      }
+    }
+    for (Eigen::Index j = 0; j < m; ++j) {
+      const Scalar* column = a0 + j * ld + m;
+      for (Eigen::Index i = 0; i < k; ++i) {
+        const double ar = column[i].real(), ai = column[i].imag();
+        c_re[j * k + i] = ar * d_re[i] - ai * d_im[i];
+        c_im[j * k + i] = ar * d_im[i] + ai * d_re[i];
+      }
+    }
+    for (Eigen::Index j = 0; j < m; ++j) {
+      Scalar* sj = s + j * n;
+      const double* cr = c_re + j * k;
+      const double* ci = c_im + j * k;
+      for (Eigen::Index r = 0; r < m; ++r) {
+        const double* ar = a12_re + r * k;
+        const double* ai = a12_im + r * k;
+        double sum_re = 0.0, sum_im = 0.0;
+        for (Eigen::Index i = 0; i < k; ++i) {
+          sum_re += ar[i] * cr[i] - ai[i] * ci[i];
+          sum_im += ar[i] * ci[i] + ai[i] * cr[i];
+        }
+        const Scalar a_rj = a0[j * ld + r];
+        sj[r] = Scalar(a_rj.real() - sum_re, a_rj.imag() - sum_im);
+      }
+    }
+  } else {
+    for (Eigen::Index i = 0; i < k; ++i) d_inverse_[i] = reciprocal(a0[(m + i) * ld + m + i]);
+    for (Eigen::Index i = 0; i < k; ++i) {
+      const Scalar* column = a0 + (m + i) * ld;
+      for (Eigen::Index r = 0; r < m; ++r) a12_[r * k + i] = column[r];
+    }
+    for (Eigen::Index j = 0; j < m; ++j) {
+      const Scalar* column = a0 + j * ld + m;
+      for (Eigen::Index i = 0; i < k; ++i) c_[j * k + i] = mul(column[i], d_inverse_[i]);
+    }
+    // S = A_11 - A_12 D^-1 A_21 in the leading m x m corner of lu_: each entry one dot product of
+    // length k (m is the small side: 3 unknowns of a rigid sliding-mode loop against 12).
+    for (Eigen::Index j = 0; j < m; ++j) {
+      Scalar* sj = s + j * n;
+      const Scalar* cj = c_.data() + j * k;
+      for (Eigen::Index r = 0; r < m; ++r)
+        sj[r] = a0[j * ld + r] - dot(a12_.data() + r * k, cj, k);
     }
   }
+  for (Eigen::Index i = 0; i < k; ++i) pivots_(m + i) = static_cast<int>(m + i);
   // The Schur complement of a rigid sliding-mode loop is 3 x 3 (see solve_in_place).
   if (m == 3)
     return factor_in_place(s, std::integral_constant<Eigen::Index, 3>(), n, pivots_.data());

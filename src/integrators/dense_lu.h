@@ -50,9 +50,9 @@ class BasicDenseLu {
   explicit BasicDenseLu(Eigen::Index n)
       : lu_(n, n),
         pivots_(n),
-        a12_(n * n),
-        c_(n * n),
-        d_inverse_(n),
+        a12_(kComplex ? 0 : n * n),
+        c_(kComplex ? 0 : n * n),
+        d_inverse_(kComplex ? 0 : n),
         split_(kComplex ? 6 * n * n : 0),
         b_split_(kComplex ? 2 * n : 0),
         x_scratch_(kComplex ? n : 0) {}
@@ -97,8 +97,8 @@ class BasicDenseLu {
   Vector a12_;        // A_12, m x k row-major (leading dimension k)
   Vector c_;          // D^-1 A_21, k x m column-major (leading dimension k)
   Vector d_inverse_;  // 1 / d_i
-  // Complex scalars: a12_, c_ and d_inverse_ again with real and imaginary parts in separate
-  // arrays, and the solve on split vectors, so that the loops over the block's k entries
+  // Complex scalars: a12_, c_ and d_inverse_ (left empty) as split_, real and imaginary parts in
+  // separate arrays, and the solve on split vectors, so that the loops over the block's k entries
   // vectorise (interleaved, each complex product needs shuffles). The same operations in the
   // same order as on interleaved arrays: the same numbers.
   static constexpr bool kComplex = !std::is_same_v<Scalar, double>;
