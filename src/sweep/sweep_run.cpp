@@ -335,7 +335,7 @@ SweepOutcome run_sweep(const SweepPlan& plan, const SweepOptions& options) {
         slots[static_cast<std::size_t>(k - first)] = std::move(r);
         --running;
         // The committing thread is woken when everything claimed is done, and otherwise at most
-        // every kWakeInterval: a wake per run of ~1 ms took 2-4 % of two busy cores
+        // every kWakeInterval: a wake per run of ~1 ms took about 2 % of two busy cores
         // (docs/performance.md, fourteenth session). It also wakes by itself every 200 ms.
         const auto now = std::chrono::steady_clock::now();
         wake = ((next >= total || stopped()) && running == 0) || now - last_wake >= kWakeInterval;
