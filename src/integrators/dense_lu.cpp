@@ -28,6 +28,18 @@ inline Scalar dot(const Scalar* a, const Scalar* b, Eigen::Index k) {
   for (Eigen::Index i = 0; i < k; ++i) sum += mul(a[i], b[i]);
   return sum;
 }
+// sum_i a_i b_i, in that order, on split arrays (a_i = ar_i + i ai_i, b likewise): as dot() on
+// interleaved ones.
+Complex dot(Eigen::Index k, const double* ar, const double* ai, const double* br,
+            const double* bi) {
+  double sum_re = 0.0, sum_im = 0.0;
+  for (Eigen::Index i = 0; i < k; ++i) {
+    sum_re += ar[i] * br[i] - ai[i] * bi[i];
+    sum_im += ar[i] * bi[i] + ai[i] * br[i];
+  }
+  return {sum_re, sum_im};
+}
+
 // t <- t d elementwise for i < k, on split arrays (complex t_i = tr_i + i ti_i, d likewise): as
 // t[i] = mul(t[i], d[i]) on interleaved ones.
 void multiply(Eigen::Index k, const double* __restrict dr, const double* __restrict di,
@@ -214,15 +226,9 @@ Eigen::Index BasicDenseLu<Scalar>::factor(const Eigen::Ref<const Matrix>& a,
       const double* cr = c_re + j * k;
       const double* ci = c_im + j * k;
       for (Eigen::Index r = 0; r < m; ++r) {
-        const double* ar = a12_re + r * k;
-        const double* ai = a12_im + r * k;
-        double sum_re = 0.0, sum_im = 0.0;
-        for (Eigen::Index i = 0; i < k; ++i) {
-          sum_re += ar[i] * cr[i] - ai[i] * ci[i];
-          sum_im += ar[i] * ci[i] + ai[i] * cr[i];
-        }
+        const Complex sum = dot(k, a12_re + r * k, a12_im + r * k, cr, ci);
         const Scalar a_rj = a0[j * ld + r];
-        sj[r] = Scalar(a_rj.real() - sum_re, a_rj.imag() - sum_im);
+        sj[r] = Scalar(a_rj.real() - sum.real(), a_rj.imag() - sum.imag());
       }
     }
   } else {
@@ -317,14 +323,8 @@ void BasicDenseLu<Scalar>::solve_in_place(double* re, double* im) const
   double* t_im = im + m;
   multiply(k, d_re, d_im, t_re, t_im);
   for (Eigen::Index r = 0; r < m; ++r) {
-    const double* ar = a12_re + r * k;
-    const double* ai = a12_im + r * k;
-    double sum_re = 0.0, sum_im = 0.0;
-    for (Eigen::Index i = 0; i < k; ++i) {
-      sum_re += ar[i] * t_re[i] - ai[i] * t_im[i];
-      sum_im += ar[i] * t_im[i] + ai[i] * t_re[i];
-    }
-    x[r] = Scalar(re[r] - sum_re, im[r] - sum_im);
+    const Complex sum = dot(k, a12_re + r * k, a12_im + r * k, t_re, t_im);
+    x[r] = Scalar(re[r] - sum.real(), im[r] - sum.imag());
   }
   if (m == 3)
     solve_with_factor(lu_.data(), std::integral_constant<Eigen::Index, 3>(), n, pivots_.data(), x);
