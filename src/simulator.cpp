@@ -565,11 +565,14 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
     online.emplace(result.series, *controller_, loop_);
     row.resize(static_cast<size_t>(result.series.columns()));
   }
-  // The last row's time and, metrics-only, its input time and state: that row's storage is
-  // evaluated again at the end, as the rows after the first are taken without it.
+  // Metrics-only in continuous mode, the rows after the first are taken with the law's rates only
+  // (no metric reads its diagnostics, or its storage but at the first and last rows). The last
+  // row's time and, where the law has a storage, its input time and state: that row's storage is
+  // evaluated again at the end.
+  const bool lean_rows = online && !sampled;
+  const bool storage_again = lean_rows && controller_->has_passivity_theorem();
   double t_recorded = -std::numeric_limits<double>::infinity(), ti_recorded = 0.0;
   VectorXd x_recorded;
-  const bool lean_rows = online && !sampled && controller_->has_passivity_theorem();
   auto record = [&](double t, const VectorXd& xs, const Validity& v) {
     t_recorded = t;
     if (keep_rows) {
@@ -580,7 +583,7 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
     [[maybe_unused]] const double* end = probe.write_row(t, xs, v, row.data());
     assert(end == row.data() + row.size());
     online->add(row.data());
-    if (lean_rows) {
+    if (storage_again) {
       ti_recorded = clock.input_time(t);
       x_recorded = xs;
     }
@@ -618,7 +621,7 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
     result.final_state = xs.head(2 * d);
     result.wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    if (lean_rows && x_recorded.size() > 0)
+    if (storage_again && x_recorded.size() > 0)
       online->set_last_storage(probe.storage_at(ti_recorded, x_recorded));
     if (closed)
       result.metrics =
@@ -632,7 +635,7 @@ SimulationResult Simulator::run(const VectorXd& q0, const VectorXd& qdot0,
     return finish(status, "initial state invalid: " + reason, 0.0, x0);
   }
   record(0.0, x0, v);
-  if (lean_rows) probe.set_rates_only(true);  // the first row has the storage; the rest need not
+  if (lean_rows) probe.set_rates_only(true);  // the first row was taken in full
 
   std::vector<double> breaks;
   if (!closed) {
