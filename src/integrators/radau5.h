@@ -42,8 +42,9 @@
 // (integrator_checks::step_target) and does not shrink the next proposal.
 //
 // Jacobian and factorisations are reused (radau5.f): J is kept for the next step when the last
-// Newton iteration contracted with theta <= 0.01 (radau5.f: 0.001), and then the step size too (and
-// so E1 and E2) when the new one would be within [1, 1.2] times the old. After a rejection J is
+// Newton iteration contracted with theta <= radau5_jacobian_reuse (0.01 unless set; radau5.f:
+// 0.001), and then the step size too (and so E1 and E2) when the new one would be within [1, 1.2]
+// times the old. After a rejection J is
 // recomputed for the retried step unless it was computed for this step already. J is the
 // difference-quotient Jacobian of difference_jacobian.h, with the columns the system gives exactly.
 // Unlike radau5.f, which takes J at the step's start (t0, x0), J for a step of size h is taken at
