@@ -53,7 +53,7 @@ class BasicDenseLu {
         a12_(kComplex ? 0 : n * n),
         c_(kComplex ? 0 : n * n),
         d_inverse_(kComplex ? 0 : n),
-        split_(kComplex ? 6 * n * n : 0),
+        split_(kComplex ? 4 * n * n + 2 * n : 0),
         b_split_(kComplex ? 2 * n : 0),
         x_scratch_(kComplex ? n : 0) {}
 
